@@ -1,0 +1,20 @@
+# Executables: one main() per file, built into build/bin.
+file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_library(higs_cli STATIC ${cli_sources})
+target_include_directories(higs_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(higs_cli PUBLIC higs_core CLI11::CLI11)
+higs_target_defaults(higs_cli)
+
+foreach(app higs_infer higs_train)
+  higs_add_executable(${app} ${CMAKE_CURRENT_SOURCE_DIR}/${app}.cpp)
+  target_link_libraries(${app} PRIVATE higs_cli)
+endforeach()
+
+if(HIGS_BUILD_BENCH)
+  file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_*.cpp)
+  foreach(src ${bench_sources})
+    get_filename_component(name ${src} NAME_WE)
+    higs_add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE higs_cli)
+  endforeach()
+endif()
