@@ -15,7 +15,6 @@ if(CCACHE_PROGRAM)
 endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 # Any LibTorch works (CPU or CUDA): point CMAKE_PREFIX_PATH at it.
 find_package(Torch REQUIRED)
