@@ -1,5 +1,8 @@
 #include "core/config.h"
 
+#include "core/file_util.h"
+
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -87,6 +90,16 @@ void check_sections(const Json& doc, const std::set<std::string>& known) {
       throw Error("unknown config section '" + it.key() + "' (known: " + list + ")");
     }
   }
+}
+
+}  // namespace higs
+
+namespace higs {
+
+void write_effective_config(const std::string& output_path, const Json& config) {
+  const bool is_dir = std::filesystem::is_directory(output_path);
+  const std::string path = is_dir ? output_path + "/config.json" : output_path + ".config.json";
+  write_file_atomic(path, config.dump(2) + "\n");
 }
 
 }  // namespace higs

@@ -108,6 +108,11 @@ Json load_json_file(const std::string& file);
 // it is valid JSON (numbers, booleans, arrays), else taken as a string.
 void apply_override(Json& doc, const std::string& assignment);
 
+// Writes the effective configuration of an output beside it: for an output
+// file "a/b.ext" the file "a/b.ext.config.json", for an output folder
+// "DIR/config.json". Atomic write.
+void write_effective_config(const std::string& output_path, const Json& config);
+
 // Rejects top-level sections that no command of the application knows.
 void check_sections(const Json& doc, const std::set<std::string>& known);
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_util.h"
+
 namespace higs {
 namespace {
 
@@ -82,6 +84,20 @@ TEST(Config, UnknownSectionRejected) {
   Json doc = {{"grid", Json::object()}, {"gird", Json::object()}};
   EXPECT_THROW(check_sections(doc, {"grid"}), Error);
   EXPECT_NO_THROW(check_sections(Json{{"grid", 1}}, {"grid"}));
+}
+
+}  // namespace
+}  // namespace higs
+
+namespace higs {
+namespace {
+
+TEST(Config, EffectiveConfigWrittenBesideOutput) {
+  const std::string dir = test::temp_dir("effective_config");
+  write_effective_config(dir, Json{{"grid", {{"voxel_size_m", 0.2}}}});
+  EXPECT_DOUBLE_EQ(load_json_file(dir + "/config.json")["grid"]["voxel_size_m"].get<double>(), 0.2);
+  write_effective_config(dir + "/map.higs", Json{{"a", 1}});
+  EXPECT_EQ(load_json_file(dir + "/map.higs.config.json")["a"], 1);
 }
 
 }  // namespace
