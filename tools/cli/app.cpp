@@ -7,11 +7,12 @@
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/version.h"
 
 namespace higs::cli {
 
 std::string version_string() {
-  return std::string("higs ") + HIGS_VERSION + " (" + HIGS_GIT_HASH + ", libtorch " +
+  return std::string("higs ") + higs::version() + " (" + higs::git_hash() + ", libtorch " +
          TORCH_VERSION + ")";
 }
 
