@@ -83,7 +83,9 @@ void GridSpec::validate(const std::string& path) const {
   for (size_t i = 0; i < levels.size(); ++i) {
     const std::string lp = p + "levels[" + std::to_string(i) + "]";
     levels[i].validate(lp);
-    config_require(num_vertices(static_cast<int>(i)) < kMaxVerticesPerLevel, lp + ".voxel_size_m",
+    const auto res = resolution(static_cast<int>(i));
+    const double vertices = double(res[0]) * double(res[1]) * double(res[2]);
+    config_require(vertices < double(kMaxVerticesPerLevel), lp + ".voxel_size_m",
                    "gives more than 2^31 vertices over the bounds", levels[i].voxel_size_m);
   }
 }
