@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "core/version.h"
 
 namespace higs {
 namespace {
@@ -59,7 +60,7 @@ HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& me
 void save_map(const std::string& path, const HigsMap& map) {
   Json meta = {{"format", kFormatName},
                {"format_version", kMapFormatVersion},
-               {"created", {{"by", std::string("higs ") + HIGS_VERSION + " (" + HIGS_GIT_HASH + ")"},
+               {"created", {{"by", std::string("higs ") + version() + " (" + git_hash() + ")"},
                             {"utc", utc_now()}}},
                {"info", map.info}};
   torch::serialize::OutputArchive archive;
