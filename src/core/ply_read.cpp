@@ -1,4 +1,5 @@
 // PLY reader (see ply_io.h for what is understood).
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -208,7 +209,7 @@ TriangleMesh read_ply(const std::string& path) {
 
   std::vector<float> xyz, nrm, rgb_values;
   std::vector<int64_t> faces;
-  int64_t nv = 0;
+  int64_t nv = 0, max_index = -1;
   bool seen_vertex = false, has_normals = false, has_colors = false, seen_face = false;
   static const char* const kXyz[] = {"x", "y", "z"};
   static const char* const kNormal[] = {"nx", "ny", "nz"};
@@ -278,10 +279,8 @@ TriangleMesh read_ply(const std::string& path) {
           int64_t first = 0, prev = 0;
           for (int64_t k = 0; k < n; ++k) {
             const auto idx = static_cast<int64_t>(in.value(p.type));
-            if (idx < 0 || idx >= nv) {
-              throw fail("face " + std::to_string(i) + " uses vertex " + std::to_string(idx) +
-                         " of " + std::to_string(nv));
-            }
+            if (idx < 0) throw fail("face " + std::to_string(i) + " uses vertex " + std::to_string(idx));
+            max_index = std::max(max_index, idx);
             if (k == 0) first = idx;
             if (k >= 2) faces.insert(faces.end(), {first, prev, idx});  // fan
             prev = idx;
@@ -297,6 +296,10 @@ TriangleMesh read_ply(const std::string& path) {
     }
   }
   if (!seen_vertex) throw fail("no vertex element");
+  // Checked after the body: the face element may come before the vertices.
+  if (max_index >= nv) {
+    throw fail("a face uses vertex " + std::to_string(max_index) + " of " + std::to_string(nv));
+  }
 
   TriangleMesh mesh;
   mesh.vertices = torch::from_blob(xyz.data(), {nv, 3}, torch::kFloat32).clone();

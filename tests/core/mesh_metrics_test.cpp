@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "core/marching_cubes.h"
 #include "core/mesh_ops.h"
@@ -22,6 +23,12 @@ TriangleMesh sphere_mesh(double radius, double voxel) {
         return SdfBatch{p.norm(2, 1) - static_cast<float>(radius), {}};
       },
       Eigen::Vector3d::Constant(-b - 0.0123), Eigen::Vector3d::Constant(b), c);
+}
+
+// Rows of three coordinates -> [N,3] float32.
+torch::Tensor points(std::vector<float> xyz) {
+  const auto n = static_cast<int64_t>(xyz.size() / 3);
+  return torch::tensor(xyz, torch::kFloat32).view({n, 3});
 }
 
 TEST(MeshMetrics, KdTreeMatchesBruteForce) {
@@ -51,8 +58,8 @@ TEST(MeshMetrics, IdenticalSetsScorePerfectly) {
 
 TEST(MeshMetrics, KnownFScoreCases) {
   // gt: 4 points on a line; pred: 2 of them exactly, 2 far away.
-  const auto gt = torch::tensor({0.f, 0, 0, 1, 0, 0, 2, 0, 0, 3, 0, 0}).view({4, 3});
-  const auto pred = torch::tensor({0.f, 0, 0, 1, 0, 0, 10, 0, 0, 20, 0, 0}).view({4, 3});
+  const auto gt = points({0, 0, 0, 1, 0, 0, 2, 0, 0, 3, 0, 0});
+  const auto pred = points({0, 0, 0, 1, 0, 0, 10, 0, 0, 20, 0, 0});
   const auto r = compare_point_sets(pred, gt, 0.05);
   EXPECT_DOUBLE_EQ(r.precision, 0.5);  // 2 of 4 pred points are on gt
   EXPECT_DOUBLE_EQ(r.recall, 0.5);     // gt points 2 and 3 are 1 and 2 m from pred
@@ -61,7 +68,7 @@ TEST(MeshMetrics, KnownFScoreCases) {
   EXPECT_NEAR(r.completeness_m, (0 + 0 + 1 + 2) / 4.0, 1e-6);
   EXPECT_NEAR(r.chamfer_l1_m, 0.5 * (6.0 + 0.75), 1e-6);
   // Precision 1, recall 1/4 -> F = 2 * 0.25 / 1.25 = 0.4.
-  const auto one = torch::tensor({1.f, 0, 0}).view({1, 3});
+  const auto one = points({1, 0, 0});
   const auto r2 = compare_point_sets(one, gt, 0.05);
   EXPECT_DOUBLE_EQ(r2.precision, 1.0);
   EXPECT_DOUBLE_EQ(r2.recall, 0.25);
@@ -88,9 +95,10 @@ TEST(MeshMetrics, ShiftedSphereChamferIsTheShift) {
   MeshMetricsConfig c;
   c.num_samples = 50000;
   c.threshold_m = 0.05;
-  // Identical meshes: only sampling density remains.
+  // Identical meshes: only the spacing of two independent sample sets
+  // remains (50k samples on 3.1 m^2: about 4 mm).
   const auto same = evaluate_mesh(mesh, mesh, c);
-  EXPECT_LT(same.chamfer_l1_m, 0.003);
+  EXPECT_LT(same.chamfer_l1_m, 0.006);
   EXPECT_GT(same.fscore, 0.999);
   // A radial shift of s between two concentric spheres: every point is
   // exactly s from the other surface.
@@ -142,7 +150,7 @@ TEST(MeshMetrics, RegionRestrictsCompleteness) {
 TEST(MeshMetrics, SamplingIsUniformByArea) {
   // Two triangles, the second 3x the area of the first.
   TriangleMesh m;
-  m.vertices = torch::tensor({0.f, 0, 0, 1, 0, 0, 0, 1, 0, 10, 0, 0, 13, 0, 0, 10, 1, 0}).view({6, 3});
+  m.vertices = points({0, 0, 0, 1, 0, 0, 0, 1, 0, 10, 0, 0, 13, 0, 0, 10, 1, 0});
   m.faces = torch::tensor({0, 1, 2, 3, 4, 5}, torch::kInt64).view({2, 3});
   const auto s = sample_surface(m, 40000, 3);
   const double frac = s.face_ids.eq(1).to(torch::kFloat64).mean().item<double>();

@@ -29,9 +29,13 @@ void expect_same(const TriangleMesh& a, const TriangleMesh& b) {
   ASSERT_TRUE(torch::equal(a.vertices, b.vertices));
   ASSERT_TRUE(torch::equal(a.faces, b.faces));
   ASSERT_EQ(a.colors.defined(), b.colors.defined());
-  if (a.colors.defined()) EXPECT_TRUE(torch::equal(a.colors, b.colors));
+  if (a.colors.defined()) {
+    EXPECT_TRUE(torch::equal(a.colors, b.colors));
+  }
   ASSERT_EQ(a.normals.defined(), b.normals.defined());
-  if (a.normals.defined()) EXPECT_TRUE(torch::equal(a.normals, b.normals));
+  if (a.normals.defined()) {
+    EXPECT_TRUE(torch::equal(a.normals, b.normals));
+  }
 }
 
 TEST(PlyIo, RoundTripIsExactInEveryFormat) {
