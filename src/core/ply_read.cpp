@@ -83,7 +83,9 @@ Header parse_header(const std::string& data, const std::string& path) {
     in >> key;
     if (key == "end_header") break;
     if (key.empty() || key == "ply" || key == "comment" || key == "obj_info") continue;
-    auto bad = [&]() { return fail("bad header line " + std::to_string(line_no) + ": '" + line + "'"); };
+    auto bad = [&]() {
+      return fail("bad header line " + std::to_string(line_no) + ": '" + line + "'");
+    };
     if (key == "format") {
       std::string f, version;
       in >> f >> version;
@@ -265,7 +267,8 @@ TriangleMesh read_ply(const std::string& path) {
       faces.reserve(3 * e.count);
       for (int64_t i = 0; i < e.count; ++i) {
         for (const Property& p : e.props) {
-          const bool indices = p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index");
+          const bool indices =
+              p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index");
           if (!p.is_list) {
             in.skip(p.type, 1);
             continue;
@@ -275,11 +278,15 @@ TriangleMesh read_ply(const std::string& path) {
             in.skip(p.type, n);
             continue;
           }
-          if (n < 3) throw fail("face " + std::to_string(i) + " has " + std::to_string(n) + " vertices");
+          if (n < 3) {
+            throw fail("face " + std::to_string(i) + " has " + std::to_string(n) + " vertices");
+          }
           int64_t first = 0, prev = 0;
           for (int64_t k = 0; k < n; ++k) {
             const auto idx = static_cast<int64_t>(in.value(p.type));
-            if (idx < 0) throw fail("face " + std::to_string(i) + " uses vertex " + std::to_string(idx));
+            if (idx < 0) {
+              throw fail("face " + std::to_string(i) + " uses vertex " + std::to_string(idx));
+            }
             max_index = std::max(max_index, idx);
             if (k == 0) first = idx;
             if (k >= 2) faces.insert(faces.end(), {first, prev, idx});  // fan

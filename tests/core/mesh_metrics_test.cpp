@@ -40,7 +40,8 @@ TEST(MeshMetrics, KdTreeMatchesBruteForce) {
                                               targets.to(torch::kFloat64)).min(1));
   EXPECT_TRUE(torch::allclose(fast.to(torch::kFloat64), brute, 0, 1e-6));
   // Empty targets: every query is infinitely far.
-  EXPECT_TRUE(torch::isinf(nearest_neighbor_distances(queries, torch::zeros({0, 3}))).all().item<bool>());
+  const auto none = nearest_neighbor_distances(queries, torch::zeros({0, 3}));
+  EXPECT_TRUE(torch::isinf(none).all().item<bool>());
 }
 
 TEST(MeshMetrics, IdenticalSetsScorePerfectly) {

@@ -20,8 +20,10 @@ TriangleMesh random_mesh(int64_t nv, int64_t nf, bool colors, bool normals) {
   m.vertices = torch::randn({nv, 3}) * 123.456f;
   m.faces = torch::randint(0, nv, {nf, 3}, torch::kInt64);
   if (colors) m.colors = torch::randint(0, 256, {nv, 3}, torch::kInt64).to(torch::kUInt8);
-  if (normals) m.normals = torch::nn::functional::normalize(torch::randn({nv, 3}),
-                                                            torch::nn::functional::NormalizeFuncOptions().dim(1));
+  if (normals) {
+    const auto n = torch::randn({nv, 3});
+    m.normals = n / n.norm(2, 1, true);
+  }
   return m;
 }
 
