@@ -42,6 +42,9 @@ struct Room {
   Eigen::Vector2d min = Eigen::Vector2d::Zero();
   Eigen::Vector2d max = Eigen::Vector2d::Zero();
   double height = 2.8;
+  // A doorway: a short box through the wall between two rooms (its top is a
+  // lintel, labelled wall); objects are never placed in it.
+  bool is_doorway = false;
 };
 
 struct IndoorScene {
