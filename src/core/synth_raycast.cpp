@@ -34,15 +34,29 @@ inline bool slab(double o, double d, double lo, double hi, double& t0, double& t
   return true;
 }
 
+// A ray with its reciprocal direction, computed once per ray for the many
+// AABB tests of the BVH traversal.
+struct Ray {
+  const double* o;
+  const double* d;
+  double inv[3];
+  explicit Ray(const double* o_, const double* d_) : o(o_), d(d_) {
+    for (int k = 0; k < 3; ++k) inv[k] = std::abs(d[k]) < 1e-15 ? 0.0 : 1.0 / d[k];
+  }
+};
+
 // Ray-AABB slab test (Kay & Kajiya 1986); entry distance or +inf.
-inline double aabb_entry(const double lo[3], const double hi[3], const double o[3],
-                         const double d[3], double t_min, double t_max) {
+inline double aabb_entry(const double lo[3], const double hi[3], const Ray& r, double t_min,
+                         double t_max) {
   double enter = t_min, exit = t_max;
   for (int k = 0; k < 3; ++k) {
-    double t0, t1;
-    if (!slab(o[k], d[k], lo[k], hi[k], t0, t1)) return kInf;
-    enter = std::max(enter, t0);
-    exit = std::min(exit, t1);
+    if (r.inv[k] == 0.0) {  // parallel to the slab
+      if (r.o[k] < lo[k] || r.o[k] > hi[k]) return kInf;
+      continue;
+    }
+    const double a = (lo[k] - r.o[k]) * r.inv[k], b = (hi[k] - r.o[k]) * r.inv[k];
+    enter = std::max(enter, std::min(a, b));
+    exit = std::min(exit, std::max(a, b));
     if (enter > exit) return kInf;
   }
   return enter;
@@ -183,28 +197,29 @@ struct RayCaster::Impl {
   }
 
   void objects(const double o[3], const double d[3], double t_min, Hit& hit) const {
+    const Ray ray(o, d);
     if (accel == RayAccel::kBruteForce) {
       for (const auto& p : flat.parts) intersect_part(p, o, d, t_min, hit);
     } else if (accel == RayAccel::kAabbCulling) {
       for (int i = 0; i < static_cast<int>(flat.objects.size()); ++i) {
         const FlatObject& fo = flat.objects[i];
-        if (aabb_entry(fo.lo, fo.hi, o, d, t_min, hit.t) < hit.t) object_parts(i, o, d, t_min, hit);
+        if (aabb_entry(fo.lo, fo.hi, ray, t_min, hit.t) < hit.t) object_parts(i, o, d, t_min, hit);
       }
     } else if (!nodes.empty()) {
       int stack[64];
       int top = 0;
-      if (aabb_entry(nodes[0].lo, nodes[0].hi, o, d, t_min, hit.t) < hit.t) stack[top++] = 0;
+      if (aabb_entry(nodes[0].lo, nodes[0].hi, ray, t_min, hit.t) < hit.t) stack[top++] = 0;
       while (top > 0) {
         const BvhNode& n = nodes[stack[--top]];
         if (n.left < 0) {
           for (int i = n.first; i < n.first + n.count; ++i) {
             const FlatObject& fo = flat.objects[order[i]];
-            if (aabb_entry(fo.lo, fo.hi, o, d, t_min, hit.t) < hit.t) object_parts(order[i], o, d, t_min, hit);
+            if (aabb_entry(fo.lo, fo.hi, ray, t_min, hit.t) < hit.t) object_parts(order[i], o, d, t_min, hit);
           }
           continue;
         }
-        const double tl = aabb_entry(nodes[n.left].lo, nodes[n.left].hi, o, d, t_min, hit.t);
-        const double tr = aabb_entry(nodes[n.right].lo, nodes[n.right].hi, o, d, t_min, hit.t);
+        const double tl = aabb_entry(nodes[n.left].lo, nodes[n.left].hi, ray, t_min, hit.t);
+        const double tr = aabb_entry(nodes[n.right].lo, nodes[n.right].hi, ray, t_min, hit.t);
         // Push the far child first so the near one is searched first.
         const bool left_near = tl <= tr;
         const int near_id = left_near ? n.left : n.right, far_id = left_near ? n.right : n.left;

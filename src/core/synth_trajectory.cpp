@@ -161,11 +161,12 @@ Trajectory generate_trajectory(const IndoorScene& scene, const TrajectoryConfig&
     bool ok = true;
     for (double v : d) ok = ok && v >= cfg.clearance_m;
     if (!ok) continue;
-    Vector2d loop_centre = Vector2d::Zero();
-    for (const auto& p : path) loop_centre += p;
-    loop_centre /= static_cast<double>(path.size());
     Trajectory traj;
     const double phase = rng.uniform(0, 2 * kPi);
+    // Room tour: look to the left of the (smoothed) path tangent by
+    // look_inward * 90 deg; the loop runs counter-clockwise, so left is inward.
+    const int w = std::max(2, dense_n / 60);
+    const double turn = cfg.look_inward * kPi / 2;
     for (int i = 0; i < cfg.num_poses; ++i) {
       const double s = (tour ? cfg.loops : 1.0) * i / cfg.num_poses;  // loop fraction
       const double sf = s - std::floor(s);
@@ -173,12 +174,9 @@ Trajectory generate_trajectory(const IndoorScene& scene, const TrajectoryConfig&
       const Vector3d& eye = eyes[j];
       Vector2d dir;
       if (tour) {
-        const Vector2d tangent = (path[(j + 1) % dense_n] - path[(j + dense_n - 1) % dense_n]).normalized();
-        Vector2d inward = loop_centre - eye.head<2>();
-        inward = inward.norm() > 1e-6 ? inward.normalized() : tangent;
-        dir = (1 - cfg.look_inward) * tangent + cfg.look_inward * inward;
-        if (dir.norm() < 1e-6) dir = tangent;
-        dir.normalize();
+        const Vector2d tangent = (path[(j + w) % dense_n] - path[(j + dense_n - w) % dense_n]).normalized();
+        dir = Vector2d(std::cos(turn) * tangent.x() - std::sin(turn) * tangent.y(),
+                       std::sin(turn) * tangent.x() + std::cos(turn) * tangent.y());
       } else {
         const double yaw = phase + 2 * kPi * cfg.look_around_turns * i / cfg.num_poses;
         dir = Vector2d(std::cos(yaw), std::sin(yaw));

@@ -26,7 +26,7 @@ struct TrajectoryConfig {
   double clearance_m = 0.3;        // minimum scene SDF at every camera centre
   double pitch_deg = -15.0;        // mean pitch (negative = looking down)
   double pitch_amplitude_deg = 8.0;
-  double look_inward = 0.6;        // 0 = look along the path, 1 = at the loop centre
+  double look_inward = 0.6;        // room tour: 0 = look along the path, 1 = 90 deg inward
   int loops = 1;                   // room tour: times around the loop
   double look_around_turns = 1.0;  // look-around: full yaw turns
 

@@ -187,7 +187,7 @@ TEST(SynthSdf, LShapedRoomExactOnBothSides) {
   const torch::Tensor d = scene_sdf(s, p);
   EXPECT_NEAR(d[0].item<float>(), 1.0f, 1e-6);            // wall y = 3 of the x arm
   EXPECT_NEAR(d[1].item<float>(), std::sqrt(2.0f), 1e-6);  // inner corner edge at (3,3)
-  EXPECT_NEAR(d[2].item<float>(), -std::sqrt(2.0f), 1e-6); // in the notch, outside
+  EXPECT_NEAR(d[2].item<float>(), -1.0f, 1e-6);            // in the notch: 1 m from either arm
   EXPECT_NEAR(d[3].item<float>(), 0.25f, 1e-6);            // floor
   EXPECT_NEAR(d[4].item<float>(), -1.0f, 1e-6);            // behind the wall x = 0
 }
