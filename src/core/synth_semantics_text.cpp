@@ -96,8 +96,6 @@ std::vector<std::pair<std::string, std::string>> SemanticTable::parse_phrases(
       out.emplace_back("", pending_color);
     }
   }
-  // A compound unknown to the table but made of known words keeps its joined
-  // name: it must match an object whose category is that joined name.
   return out;
 }
 
@@ -126,29 +124,38 @@ FrameSemantics frame_semantics(const SemanticTable& table, const IndoorScene& sc
   const int32_t* src = ids.data_ptr<int32_t>();
   const int64_t n = ids.numel();
 
+  // Ids are small integers: mark the present ones in a dense table over
+  // [min_id, max_id] rather than a per-pixel set insertion.
+  int lo = 0, hi = -1;
+  for (int64_t i = 0; i < n; ++i) {
+    if (src[i] == kNoHit) continue;
+    if (hi < lo) lo = hi = src[i];
+    lo = std::min(lo, src[i]);
+    hi = std::max(hi, src[i]);
+  }
   std::set<int> object_ids;
   for (const auto& o : scene.objects) object_ids.insert(o.instance_id);
-  std::set<int> present;
+  const auto bad_id = [&](int id) {
+    return Error("frame semantics" + (source.empty() ? std::string() : " (" + source + ")") +
+                 ": frame " + std::to_string(frame_index) + " has id " + std::to_string(id) +
+                 " that is neither an object of scene " + std::to_string(scene.seed) +
+                 " nor a background class");
+  };
+  if (hi >= lo && lo < kCeiling) throw bad_id(lo);
+  if (hi >= lo && hi >= 0 && (object_ids.empty() || hi > *object_ids.rbegin())) throw bad_id(hi);
+  std::vector<int32_t> row_of(hi >= lo ? static_cast<size_t>(hi - lo + 1) : 0, -1);
   for (int64_t i = 0; i < n; ++i) {
-    if (src[i] != kNoHit) present.insert(src[i]);
+    if (src[i] != kNoHit) row_of[src[i] - lo] = 0;
   }
   FrameSemantics out;
-  for (int id : present) {
+  for (size_t k = 0; k < row_of.size(); ++k) {
+    if (row_of[k] < 0) continue;
+    const int id = lo + static_cast<int>(k);
     const bool ok = id >= 0 ? object_ids.count(id) > 0 : (id == kWall || id == kFloor || id == kCeiling);
-    if (!ok) {
-      throw Error("frame semantics" + (source.empty() ? std::string() : " (" + source + ")") +
-                  ": frame " + std::to_string(frame_index) + " has id " + std::to_string(id) +
-                  " that is neither an object of scene " + std::to_string(scene.seed) +
-                  " nor a background class");
-    }
+    if (!ok) throw bad_id(id);
+    row_of[k] = static_cast<int32_t>(out.row_ids.size());
     out.row_ids.push_back(id);
   }
-
-  // Dense id -> row lookup over [min_id, max_id] (ids are small integers).
-  const int lo = present.empty() ? 0 : std::min(*present.begin(), static_cast<int>(kNoHit));
-  const int hi = present.empty() ? 0 : *present.rbegin();
-  std::vector<int32_t> row_of(static_cast<size_t>(hi - lo + 1), -1);
-  for (size_t k = 0; k < out.row_ids.size(); ++k) row_of[out.row_ids[k] - lo] = static_cast<int32_t>(k);
 
   out.instance = torch::empty_like(ids);
   int32_t* dst = out.instance.data_ptr<int32_t>();
