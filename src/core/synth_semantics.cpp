@@ -33,7 +33,8 @@ const CategorySpec kCategories[] = {
     {"plant_pot", "container", "pot"},      {"vase", "container", "pot"},
     {"plant", "decor", "plant"},            {"pillow", "decor", "soft"},
     {"rug", "decor", "soft"},               {"picture", "decor", "wall"},
-    {"mirror", "decor", "wall"},            {"wall", "structure", "vertical"},
+    {"mirror", "decor", "wall"},            {"ball", "decor", "toy"},
+    {"wall", "structure", "vertical"},
     {"door", "structure", "vertical"},      {"window", "structure", "vertical"},
     {"floor", "structure", "horizontal"},   {"ceiling", "structure", "horizontal"},
 };
@@ -41,7 +42,7 @@ const CategorySpec kCategories[] = {
 const std::pair<const char*, const char*> kColors[] = {
     {"red", "warm"},    {"orange", "warm"}, {"yellow", "warm"},   {"pink", "warm"},
     {"brown", "warm"},  {"green", "cool"},  {"blue", "cool"},     {"purple", "cool"},
-    {"cyan", "cool"},   {"white", "neutral"}, {"black", "neutral"}, {"gray", "neutral"},
+    {"cyan", "cool"},   {"teal", "cool"},   {"white", "neutral"}, {"black", "neutral"}, {"gray", "neutral"},
     {"beige", "neutral"},
 };
 

@@ -26,10 +26,10 @@
 //   electronics/screen: monitor, tv;  electronics/computer: laptop, keyboard
 //   electronics/lighting: lamp
 //   container/box: box;  container/bin: trash_can, basket;  container/pot: plant_pot, vase
-//   decor/plant: plant;  decor/soft: pillow, rug;  decor/wall: picture, mirror
+//   decor/plant: plant;  decor/soft: pillow, rug;  decor/wall: picture, mirror;  decor/toy: ball
 //   structure/vertical: wall, door, window;  structure/horizontal: floor, ceiling
 // Colours (group: words): warm: red, orange, yellow, pink, brown;
-//   cool: green, blue, purple, cyan;  neutral: white, black, gray (alias grey), beige.
+//   cool: green, blue, purple, cyan, teal;  neutral: white, black, gray (alias grey), beige.
 #pragma once
 #include <torch/torch.h>
 
