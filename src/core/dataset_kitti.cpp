@@ -5,10 +5,10 @@
 #include <filesystem>
 #include <sstream>
 
-#include "core/dataset_ply.h"
 #include "core/dataset_util.h"
 #include "core/error.h"
 #include "core/file_util.h"
+#include "core/ply_io.h"
 #include "core/tensor_check.h"
 
 namespace higs {
@@ -152,7 +152,7 @@ Frame KittiLidarDataset::frame(int64_t i) const {
     if (fs::path(file).extension() == ".bin") {
       xyz = read_kitti_bin(file).slice(1, 0, 3);
     } else {
-      xyz = read_ply(file, false).points;
+      xyz = read_ply(file).vertices;
     }
   } catch (const Error& e) {
     throw Error("kitti frame " + std::to_string(i) + ": " + e.what());

@@ -2,7 +2,7 @@
 //
 // Scans (first layout found wins):
 //   velodyne/NNNNNN.bin | NNNNNN.bin   float32 little-endian x,y,z,intensity per point
-//   velodyne/*.ply | *.ply             PLY vertices x,y,z (+ intensity, ignored)
+//   velodyne/*.ply | *.ply             PLY vertices x,y,z (other properties ignored)
 // sorted by file name. Poses (optional):
 //   poses.txt in the folder, or ../../poses/<folder name>.txt (KITTI odometry
 //   tree dataset/sequences/00 + dataset/poses/00.txt): one line per scan, 12

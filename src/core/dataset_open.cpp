@@ -6,6 +6,7 @@
 #include "core/dataset_kitti.h"
 #include "core/dataset_replica.h"
 #include "core/dataset_scannet.h"
+#include "core/dataset_synth.h"
 #include "core/dataset_synth_folder.h"
 #include "core/dataset_tum.h"
 #include "core/error.h"
@@ -33,7 +34,7 @@ bool detects(F&& find) {
   }
 }
 
-[[maybe_unused]] int64_t parse_count(const std::string& s, const std::string& spec, const char* what) {
+int64_t parse_count(const std::string& s, const std::string& spec, const char* what) {
   try {
     size_t used = 0;
     const long long v = std::stoll(s, &used);
@@ -48,6 +49,7 @@ bool detects(F&& find) {
 
 std::string dataset_spec_help() {
   return "accepted dataset specs:\n"
+         "  synth:SEED[:FRAMES]  in-memory synthetic scene (default 100 frames)\n"
          "  synthdir:PATH        folder written by 'higs_infer synth'\n"
          "  tum:PATH             TUM RGB-D (rgb.txt, depth.txt, groundtruth.txt)\n"
          "  scannet:PATH         ScanNet export (color/ depth/ pose/ intrinsic/)\n"
@@ -75,7 +77,7 @@ std::unique_ptr<Dataset> open_dataset(const std::string& spec) {
   const auto colon = spec.find(':');
   std::string kind = colon == std::string::npos ? "" : spec.substr(0, colon);
   std::string rest = colon == std::string::npos ? spec : spec.substr(colon + 1);
-  static const char* kKinds[] = {"synthdir", "tum", "scannet", "replica", "7scenes", "kitti"};
+  static const char* kKinds[] = {"synth", "synthdir", "tum", "scannet", "replica", "7scenes", "kitti"};
   bool known = false;
   for (const char* k : kKinds) known = known || kind == k;
   if (!known) {  // a bare path (which may itself contain ':')
@@ -84,6 +86,14 @@ std::unique_ptr<Dataset> open_dataset(const std::string& spec) {
   }
   if (spec.empty()) throw Error("empty dataset spec\n" + dataset_spec_help());
 
+  if (kind == "synth") {
+    const auto c2 = rest.find(':');
+    SynthDatasetConfig o;
+    o.seed = static_cast<uint64_t>(parse_count(rest.substr(0, c2), spec, "SEED"));
+    if (c2 != std::string::npos) o.frames = parse_count(rest.substr(c2 + 1), spec, "FRAMES");
+    if (o.frames <= 0) throw Error("dataset spec '" + spec + "': FRAMES must be > 0");
+    return std::make_unique<SynthDataset>(o);
+  }
   if (kind.empty()) {
     if (!fs::exists(rest)) {
       throw Error("dataset '" + spec + "': no such folder\n" + dataset_spec_help());

@@ -4,11 +4,11 @@
 #include <filesystem>
 
 #include "core/dataset_kitti.h"
-#include "core/dataset_ply.h"
 #include "core/dataset_util.h"
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/image_io.h"
+#include "core/ply_io.h"
 #include "core/tensor_check.h"
 
 namespace higs {
@@ -92,21 +92,6 @@ ObjectBox object_from_json(const Json& j, const std::string& where) {
   return b;
 }
 
-Json utterance_to_json(const synth::Utterance& u) {
-  return {{"text", u.text}, {"relation", u.relation}, {"target_id", u.target_id},
-          {"anchor_ids", u.anchor_ids}, {"split", u.split}};
-}
-
-synth::Utterance utterance_from_json(const Json& j, const std::string& where) {
-  synth::Utterance u;
-  u.text = required<std::string>(j, "text", where);
-  u.relation = j.value("relation", std::string());
-  u.target_id = required<int>(j, "target_id", where);
-  u.anchor_ids = j.value("anchor_ids", std::vector<int>{});
-  u.split = j.value("split", std::string());
-  return u;
-}
-
 bool SynthFolderDataset::is_synth_folder(const std::string& dir) {
   const fs::path p = fs::path(dir) / "dataset.json";
   if (!fs::exists(p)) return false;
@@ -175,15 +160,9 @@ SynthFolderDataset::SynthFolderDataset(const std::string& dir) : dir_(dir) {
     }
   }
   const fs::path mesh = fs::path(dir) / "mesh.ply";
-  if (fs::exists(mesh)) gt_.mesh = read_ply_mesh(mesh.string());
+  if (fs::exists(mesh)) gt_.mesh = read_ply(mesh.string());
   const fs::path utt = fs::path(dir) / "utterances.json";
-  if (fs::exists(utt)) {
-    const Json arr = load_json_file(utt.string());
-    for (size_t k = 0; k < arr.size(); ++k) {
-      utterances_.push_back(
-          utterance_from_json(arr[k], "'" + utt.string() + "' utterance " + std::to_string(k)));
-    }
-  }
+  if (fs::exists(utt)) utterances_ = synth::read_utterances_json(utt.string());
 }
 
 Frame SynthFolderDataset::frame(int64_t i) const {

@@ -23,13 +23,16 @@
 //   objects.json        [{"instance_id","category","color","aabb_min":[x,y,z],
 //                        "aabb_max":[x,y,z]}] world frame
 //   mesh.ply            ground-truth mesh (binary little-endian PLY), when known
-//   utterances.json     [{"text","relation","target_id","anchor_ids","split"}]
+//   utterances.json     referring expressions, synth::write_utterances_json's format:
+//                        {"format": "higs-utterances", "version": 1, "scene_seed": S,
+//                         "utterances": [{"text","relation","target_id","anchor_ids","split"}]}
 #pragma once
 #include <string>
 #include <vector>
 
 #include "core/config.h"
 #include "core/dataset.h"
+#include "core/synth_referring.h"
 #include "core/synth_types.h"
 
 namespace higs {
@@ -43,11 +46,9 @@ torch::Tensor read_feature_table(const std::string& path);
 
 Json object_to_json(const ObjectBox& box);
 ObjectBox object_from_json(const Json& j, const std::string& where);
-Json utterance_to_json(const synth::Utterance& u);
-synth::Utterance utterance_from_json(const Json& j, const std::string& where);
 
 struct SynthFolderContent {
-  std::vector<synth::Utterance> utterances;
+  synth::UtteranceSet utterances;  // scene_seed + utterances, written when non-empty
   Json info = Json::object();  // generator settings recorded in dataset.json
 };
 
@@ -68,7 +69,8 @@ class SynthFolderDataset : public Dataset {
   Frame frame(int64_t i) const override;
   const GroundTruth* ground_truth() const override { return &gt_; }
 
-  const std::vector<synth::Utterance>& utterances() const { return utterances_; }
+  const std::vector<synth::Utterance>& utterances() const { return utterances_.utterances; }
+  uint64_t scene_seed() const { return utterances_.scene_seed; }
   const PinholeCamera& camera() const { return camera_; }
   const Json& info() const { return info_; }
   // True when a folder holds a dataset.json of this format.
@@ -86,7 +88,7 @@ class SynthFolderDataset : public Dataset {
   torch::Tensor shared_features_;
   std::vector<double> timestamps_;
   GroundTruth gt_;
-  std::vector<synth::Utterance> utterances_;
+  synth::UtteranceSet utterances_;
   Json info_;
 };
 

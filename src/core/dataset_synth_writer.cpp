@@ -5,12 +5,12 @@
 #include <string>
 
 #include "core/dataset_kitti.h"
-#include "core/dataset_ply.h"
 #include "core/dataset_synth_folder.h"
 #include "core/dataset_util.h"
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/image_io.h"
+#include "core/ply_io.h"
 #include "core/progress.h"
 
 namespace higs {
@@ -121,9 +121,7 @@ void write_synth_folder(const Dataset& ds, const std::string& dir,
     if (gt->mesh) write_ply((fs::path(dir) / "mesh.ply").string(), *gt->mesh);
   }
   write_file_atomic((fs::path(dir) / "objects.json").string(), objects.dump(2) + "\n");
-  Json utterances = Json::array();
-  for (const auto& u : content.utterances) utterances.push_back(utterance_to_json(u));
-  write_file_atomic((fs::path(dir) / "utterances.json").string(), utterances.dump(2) + "\n");
+  synth::write_utterances_json((fs::path(dir) / "utterances.json").string(), content.utterances);
 
   Json meta = {{"format", "higs-synth-folder"},
                {"version", kSynthFolderVersion},

@@ -4,7 +4,6 @@
 
 #include "core/dataset_fixtures.h"
 #include "core/dataset_open.h"
-#include "core/dataset_ply.h"
 #include "test_util.h"
 
 namespace higs {
@@ -81,7 +80,8 @@ TEST(SynthFolder, WriteThenLoadGivesIdenticalFrames) {
   const auto dir = test::temp_dir("synth_folder");
   MemoryDataset ds(4, false);
   SynthFolderContent content;
-  content.utterances.push_back({"the red chair next to the table", "next_to", 3, {7}, "train"});
+  content.utterances.scene_seed = 5;
+  content.utterances.utterances.push_back({"the red chair next to the table", "next_to", 3, {7}, "train"});
   content.info = {{"seed", 5}};
   write_synth_folder(ds, dir, content);
   EXPECT_TRUE(std::filesystem::exists(dir + "/features.bin"));
@@ -105,6 +105,7 @@ TEST(SynthFolder, WriteThenLoadGivesIdenticalFrames) {
   ASSERT_EQ(back.utterances().size(), 1u);
   EXPECT_EQ(back.utterances()[0].anchor_ids, std::vector<int>{7});
   EXPECT_EQ(back.utterances()[0].relation, "next_to");
+  EXPECT_EQ(back.scene_seed(), 5u);
 
   // open_dataset finds it both ways.
   EXPECT_EQ(open_dataset("synthdir:" + dir)->size(), 4);

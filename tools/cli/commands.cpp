@@ -2,7 +2,10 @@
 
 namespace higs::cli {
 
-void add_infer_commands(CLI::App& app, AppState& state) {}
+// Defined in cmd_<name>.cpp.
+void add_synth_command(CLI::App& app, AppState& state);
+
+void add_infer_commands(CLI::App& app, AppState& state) { add_synth_command(app, state); }
 
 void add_train_commands(CLI::App& app, AppState& state) {}
 
