@@ -165,6 +165,13 @@ SynthFolderDataset::SynthFolderDataset(const std::string& dir) : dir_(dir) {
   if (fs::exists(utt)) utterances_ = synth::read_utterances_json(utt.string());
 }
 
+torch::Tensor SynthFolderDataset::scene_ids(int64_t i) const {
+  check_frame_index(i, frames_, "synthdir '" + dir_ + "'");
+  const std::string f = file("labels", i, ".png");
+  require_file(f, i);
+  return read_instance_png(f, instance_offset_, camera_.width, camera_.height);
+}
+
 Frame SynthFolderDataset::frame(int64_t i) const {
   check_frame_index(i, frames_, "synthdir '" + dir_ + "'");
   Frame f;

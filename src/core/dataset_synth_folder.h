@@ -10,8 +10,11 @@
 //                        "timestamp tx ty tz qx qy qz qw" = T_world_sensor
 //   depth/NNNNNN.png    16-bit, millimetres (value = round(depth_m * 1000)), 0 = invalid
 //   rgb/NNNNNN.png      8-bit RGB (when frames have colour)
-//   instance/NNNNNN.png 16-bit, value = instance id + 16 (so -1 "none" = 15 and
-//                        background classes -2..-4 survive; 0 = id -16)
+//   instance/NNNNNN.png 16-bit, value = instance + 16 (so -1 "none" = 15 and
+//                        background classes -2..-4 survive; 0 = id -16); with
+//                        features, instance = row of the frame's feature table
+//   labels/NNNNNN.png   synthetic world only: scene id per pixel (object id >= 0,
+//                        wall -2, floor -3, ceiling -4, no hit -1), same encoding
 //   features.bin        per-instance feature table, row k = features of id k
 //                        ("shared": one table for all frames), or
 //   features/NNNNNN.bin one table per frame ("per_frame"); binary layout:
@@ -73,6 +76,8 @@ class SynthFolderDataset : public Dataset {
   uint64_t scene_seed() const { return utterances_.scene_seed; }
   const PinholeCamera& camera() const { return camera_; }
   const Json& info() const { return info_; }
+  // Scene ids [H,W] int32 of frame i from labels/ (throws when the folder has none).
+  torch::Tensor scene_ids(int64_t i) const;
   // True when a folder holds a dataset.json of this format.
   static bool is_synth_folder(const std::string& dir);
 

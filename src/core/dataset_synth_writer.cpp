@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/dataset_kitti.h"
+#include "core/dataset_synth.h"
 #include "core/dataset_synth_folder.h"
 #include "core/dataset_util.h"
 #include "core/error.h"
@@ -78,10 +79,15 @@ void write_synth_folder(const Dataset& ds, const std::string& dir,
   FeatureSink features(dir);
   PinholeCamera camera;
   bool any_rgb = false, any_instance = false;
+  // The synthetic world also knows each pixel's scene id (object or background).
+  const auto* synth_ds = dynamic_cast<const SynthDataset*>(&ds);
+  const bool labels = synth_ds && synth_ds->config().features;
   std::string poses;
   Progress progress("writing " + dir, n);
   for (int64_t i = 0; i < n; ++i) {
-    const Frame f = ds.frame(i);
+    torch::Tensor scene_ids;
+    const Frame f = labels ? synth_ds->frame(i, &scene_ids, nullptr) : ds.frame(i);
+    if (labels) write_instance_png(frame_file(dir, "labels", i, ".png"), scene_ids, kInstancePngOffset);
     const std::string where = "synth folder: frame " + std::to_string(i) + " of '" + ds.name() + "'";
     if (lidar) {
       if (!f.points.defined()) throw Error(where + " has no points");
@@ -131,6 +137,7 @@ void write_synth_folder(const Dataset& ds, const std::string& dir,
                {"instance_png_offset", kInstancePngOffset},
                {"rgb", any_rgb},
                {"instance", any_instance},
+               {"labels", labels},
                {"features", features.mode()},
                {"feature_dim", features.dim()},
                {"source", ds.name()},
