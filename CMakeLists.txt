@@ -35,7 +35,12 @@ endif()
 
 include(cmake/HigsTarget.cmake)
 
-add_subdirectory(src/core)
+# One static library per src/ folder: core <- models <- slam, train.
+foreach(lib core models slam train)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/src/${lib}/CMakeLists.txt)
+    add_subdirectory(src/${lib})
+  endif()
+endforeach()
 add_subdirectory(tools)
 
 if(HIGS_BUILD_TESTS)
