@@ -165,8 +165,25 @@ Trajectory generate_trajectory(const IndoorScene& scene, const TrajectoryConfig&
     const double phase = rng.uniform(0, 2 * kPi);
     // Room tour: look to the left of the (smoothed) path tangent by
     // look_inward * 90 deg; the loop runs counter-clockwise, so left is inward.
-    const int w = std::max(2, dense_n / 60);
     const double turn = cfg.look_inward * kPi / 2;
+    // Viewing direction: the path tangent low-passed twice with a box of
+    // +-1/16 loop (a triangle filter), so kinks where control points were
+    // pushed out of obstacles do not jerk the camera.
+    std::vector<Vector2d> heading(dense_n);
+    for (int k = 0; k < dense_n; ++k) {
+      heading[k] = (path[(k + 1) % dense_n] - path[(k + dense_n - 1) % dense_n]).normalized();
+    }
+    const int w = std::max(2, dense_n / 16);
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<Vector2d> box(dense_n, Vector2d::Zero());
+      Vector2d acc = Vector2d::Zero();
+      for (int m = -w; m <= w; ++m) acc += heading[(m + dense_n) % dense_n];
+      for (int k = 0; k < dense_n; ++k) {
+        box[k] = acc;
+        acc += heading[(k + w + 1) % dense_n] - heading[(k - w + dense_n) % dense_n];
+      }
+      for (int k = 0; k < dense_n; ++k) heading[k] = box[k].normalized();
+    }
     for (int i = 0; i < cfg.num_poses; ++i) {
       const double s = (tour ? cfg.loops : 1.0) * i / cfg.num_poses;  // loop fraction
       const double sf = s - std::floor(s);
@@ -174,7 +191,7 @@ Trajectory generate_trajectory(const IndoorScene& scene, const TrajectoryConfig&
       const Vector3d& eye = eyes[j];
       Vector2d dir;
       if (tour) {
-        const Vector2d tangent = (path[(j + w) % dense_n] - path[(j + dense_n - w) % dense_n]).normalized();
+        const Vector2d& tangent = heading[j];
         dir = Vector2d(std::cos(turn) * tangent.x() - std::sin(turn) * tangent.y(),
                        std::sin(turn) * tangent.x() + std::cos(turn) * tangent.y());
       } else {

@@ -27,7 +27,9 @@ class SdfFieldImpl : public torch::nn::Module {
   torch::Tensor sdf_no_grad(const torch::Tensor& points_world, int64_t chunk = 1 << 18);
 
   HierarchicalGrid& grid() { return grid_; }
+  const HierarchicalGrid& grid() const { return grid_; }
   SdfDecoder& decoder() { return decoder_; }
+  const SdfDecoder& decoder() const { return decoder_; }
   const Eigen::Matrix4d& T_world_submap() const { return T_world_submap_; }
 
  private:

@@ -196,6 +196,7 @@ TEST(SynthTrajectory, ClearSmoothAndTimed) {
       const Trajectory t = generate_trajectory(s, tc, seed);
       ASSERT_EQ(t.size(), 200u);
       torch::Tensor c = torch::empty({200, 3});
+      double prev_turn = -1.0;
       for (size_t i = 0; i < t.size(); ++i) {
         const Eigen::Matrix4d& T = t.T_world_cam[i];
         for (int k = 0; k < 3; ++k) c[i][k] = T(k, 3);
@@ -208,9 +209,12 @@ TEST(SynthTrajectory, ClearSmoothAndTimed) {
         if (i > 0) {
           const Eigen::Matrix4d& P = t.T_world_cam[i - 1];
           const double step = (T.col(3) - P.col(3)).norm();
-          const double turn_cos = T.col(2).head(3).dot(P.col(2).head(3));
+          const double turn = std::acos(std::min(1.0, T.col(2).head(3).dot(P.col(2).head(3))));
           EXPECT_LT(step, 0.2) << type;
-          EXPECT_GT(turn_cos, std::cos(0.1)) << type;
+          // At most ~7 deg per frame, and smooth: the turn rate changes gently.
+          EXPECT_LT(turn, 0.12) << type;
+          if (prev_turn >= 0) EXPECT_LT(std::abs(turn - prev_turn), 0.02) << type;
+          prev_turn = turn;
         }
       }
       EXPECT_GE(scene_sdf(s, c).min().item<float>(), tc.clearance_m) << type << " seed " << seed;
