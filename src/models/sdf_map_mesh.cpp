@@ -8,14 +8,14 @@ namespace higs {
 TriangleMesh extract_sdf_map_mesh(const SdfMap& map, const MarchingCubesConfig& config) {
   if (!map.field) throw Error("extract_sdf_map_mesh: the map has no SDF field");
   torch::NoGradGuard no_grad;
-  const GridSpec& spec = map.field->grid()->spec();
+  SdfField field = map.field;  // the holder's non-const accessors; same module
+  const GridSpec& spec = field->grid()->spec();
   const Eigen::Matrix4d& T = map.field->T_world_submap();
   // The lattice lives in the submap frame (axis-aligned with the grid), so
   // the field is sampled at world points R p + t.
   const torch::Tensor R = to_tensor(Eigen::Matrix3d(T.topLeftCorner<3, 3>()), torch::kFloat32);
   const torch::Tensor t =
       torch::tensor({T(0, 3), T(1, 3), T(2, 3)}, torch::kFloat64).to(torch::kFloat32);
-  SdfField field = map.field;
   const SdfFunction fn = [&](const torch::Tensor& p_submap) {
     const torch::Tensor p_world = torch::addmm(t, p_submap, R.t());
     SdfBatch b;

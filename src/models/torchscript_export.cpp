@@ -120,8 +120,13 @@ std::string decoder_source(const SdfDecoderImpl& decoder) {
     if (i + 1 == n) break;
     if (c.activation == "relu") {
       s << "    x = torch.relu(x)\n";
-    } else {  // torch::softplus default threshold is 20
-      s << "    x = torch.softplus(x, " << c.softplus_beta << ", 20.0)\n";
+    } else {
+      // torch::softplus(x, beta) with its default threshold 20, spelled out
+      // (aten::softplus has no name both TorchScript front ends resolve);
+      // the clamp keeps exp finite so the unused branch has no NaN gradient.
+      s << "    z = x * " << c.softplus_beta << "\n"
+        << "    x = torch.where(z > 20.0, x, torch.log1p(torch.exp(torch.clamp(z, max=20.0))) / "
+        << c.softplus_beta << ")\n";
     }
   }
   s << "    return x.squeeze(1)\n";
@@ -161,12 +166,13 @@ torch::jit::Module make_torchscript_decoder(SdfDecoder& decoder) {
 
 torch::jit::Module make_torchscript_map(const SdfMap& map) {
   if (!map.field) throw Error("make_torchscript_map: the map has no SDF field");
-  HierarchicalGridImpl& grid = *map.field->grid();
+  SdfField field = map.field;  // the holder's non-const accessors; same module
+  HierarchicalGridImpl& grid = *field->grid();
   const GridSpec& spec = grid.spec();
   const torch::Dtype dtype = grid.level_features(0).scalar_type();
   torch::jit::Module m(c10::QualifiedName("__torch__.higs.HigsSdfMap"));
 
-  const Eigen::Matrix4d T = map.field->T_world_submap().inverse();
+  const Eigen::Matrix4d T = field->T_world_submap().inverse();
   const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.topLeftCorner<3, 3>();
   m.register_buffer("R_submap_world",
                     torch::from_blob(const_cast<double*>(R.data()), {3, 3}, torch::kFloat64)
@@ -186,7 +192,7 @@ torch::jit::Module make_torchscript_map(const SdfMap& map) {
                                     torch::kFloat64)
                           .to(dtype));
   }
-  m.register_module("decoder", make_torchscript_decoder(map.field->decoder()));
+  m.register_module("decoder", make_torchscript_decoder(field->decoder()));
   m.register_attribute("grid_spec", c10::StringType::get(), c10::IValue(spec.to_json().dump()));
   m.register_attribute("info", c10::StringType::get(), c10::IValue(map.info.dump()));
   // Callees first: define() compiles against the methods defined so far.

@@ -58,7 +58,7 @@ inline SdfMap random_map(bool sparse_fine, const Eigen::Matrix4d& T_world_submap
 // Points in and around the grid (world frame): uniform in the bounds grown by
 // 0.1 m on every side (so some fall outside), plus lattice vertices of both
 // levels and the two bound corners.
-inline torch::Tensor probe_points(const SdfMap& map, int64_t n, uint64_t seed) {
+inline torch::Tensor probe_points(SdfMap map, int64_t n, uint64_t seed) {
   torch::manual_seed(seed);
   const GridSpec& spec = map.field->grid()->spec();
   const Eigen::Vector3d lo = spec.bounds_min.array() - 0.1, hi = spec.bounds_max.array() + 0.1;

@@ -18,7 +18,7 @@ double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b) {
 }
 
 // Features of the C++ model at world points (the fused query in the submap frame).
-torch::Tensor cpp_features(const SdfMap& map, const torch::Tensor& points_world) {
+torch::Tensor cpp_features(SdfMap map, const torch::Tensor& points_world) {
   const Eigen::Matrix4d T = map.field->T_world_submap().inverse();
   auto R = torch::empty({3, 3}, torch::kFloat64), t = torch::empty({3}, torch::kFloat64);
   for (int i = 0; i < 3; ++i) {
@@ -31,13 +31,13 @@ torch::Tensor cpp_features(const SdfMap& map, const torch::Tensor& points_world)
 }
 
 // Saves, reloads with torch::jit::load and returns the loaded module.
-torch::jit::Module round_trip(const SdfMap& map, const std::string& name) {
+torch::jit::Module round_trip(SdfMap map, const std::string& name) {
   const std::string path = test::temp_dir(name) + "/map.pt";
   export_sdf_map(map, path);
   return torch::jit::load(path);
 }
 
-void expect_map_parity(const SdfMap& map, torch::jit::Module& m, const torch::Tensor& pts) {
+void expect_map_parity(SdfMap map, torch::jit::Module& m, const torch::Tensor& pts) {
   torch::NoGradGuard no_grad;
   const auto f_cpp = cpp_features(map, pts);
   const auto f_ts = m.get_method("features")({pts}).toTensor();
@@ -52,19 +52,19 @@ void expect_map_parity(const SdfMap& map, torch::jit::Module& m, const torch::Te
 }
 
 TEST(TorchScriptExport, DenseMapMatchesSdfField) {
-  const SdfMap map = test::random_map(false, Eigen::Matrix4d::Identity(), 1);
+  SdfMap map = test::random_map(false, Eigen::Matrix4d::Identity(), 1);
   auto m = round_trip(map, "ts_dense");
   expect_map_parity(map, m, test::probe_points(map, 4000, 2));
 }
 
 TEST(TorchScriptExport, PosedMapAppliesWorldToSubmapTransform) {
-  const SdfMap map = test::random_map(false, test::tilted_pose(), 3);
+  SdfMap map = test::random_map(false, test::tilted_pose(), 3);
   auto m = round_trip(map, "ts_posed");
   expect_map_parity(map, m, test::probe_points(map, 4000, 4));
 }
 
 TEST(TorchScriptExport, SparseLevelFeaturesMatchFusedQuery) {
-  const SdfMap map = test::random_map(true, test::tilted_pose(), 5);
+  SdfMap map = test::random_map(true, test::tilted_pose(), 5);
   ASSERT_GT(map.field->grid()->num_feature_rows(1), 0);
   ASSERT_LT(map.field->grid()->num_feature_rows(1), map.field->grid()->spec().num_vertices(1));
   auto m = round_trip(map, "ts_sparse");
@@ -77,7 +77,7 @@ TEST(TorchScriptExport, SparseLevelFeaturesMatchFusedQuery) {
 }
 
 TEST(TorchScriptExport, SdfAndGradientMatchesSdfField) {
-  const SdfMap map = test::random_map(false, test::tilted_pose(), 7);
+  SdfMap map = test::random_map(false, test::tilted_pose(), 7);
   auto m = round_trip(map, "ts_grad");
   const auto pts = test::probe_points(map, 2000, 8);
   const auto [h_cpp, g_cpp] = map.field->sdf_and_gradient(pts);
@@ -107,7 +107,7 @@ TEST(TorchScriptExport, DecoderMatchesForEveryActivation) {
 }
 
 TEST(TorchScriptExport, WrongShapesFailClearly) {
-  const SdfMap map = test::random_map(false, Eigen::Matrix4d::Identity(), 9);
+  SdfMap map = test::random_map(false, Eigen::Matrix4d::Identity(), 9);
   auto m = make_torchscript_map(map);
   try {
     m.forward({torch::zeros({5, 2})});

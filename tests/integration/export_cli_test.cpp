@@ -1,0 +1,218 @@
+// higs_infer export end to end: a small map and decoder written here, the
+// exported modules loaded by Debian's Python torch and compared with the C++
+// model's values.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "core/file_util.h"
+#include "models/sdf_fixtures.h"
+#include "test_util.h"
+
+namespace higs {
+namespace {
+
+constexpr const char* kPython = "/usr/bin/python3";
+
+// Reads a whitespace table of floats (one row per line).
+std::vector<std::vector<double>> read_rows(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::vector<double> r;
+    double v;
+    while (s >> v) r.push_back(v);
+    if (!r.empty()) rows.push_back(r);
+  }
+  return rows;
+}
+
+void write_rows(const std::string& path, const torch::Tensor& t) {
+  const auto a = t.to(torch::kFloat64).contiguous();
+  std::ostringstream s;
+  s.precision(9);
+  for (int64_t i = 0; i < a.size(0); ++i) {
+    for (int64_t j = 0; j < a.size(1); ++j) s << (j ? " " : "") << a[i][j].item<double>();
+    s << "\n";
+  }
+  write_file_atomic(path, s.str());
+}
+
+// Skips the test when the system Python or its torch is missing.
+#define HIGS_REQUIRE_PYTHON_TORCH()                                                      \
+  if (test::run_command(std::string(kPython) + " -c 'import torch'").exit_code != 0)     \
+  GTEST_SKIP() << kPython << " with torch (Debian python3-torch) not available"
+
+// Python side: load the module, evaluate forward / features / gradient at
+// the points file, write one row per point: sdf, features..., gx gy gz.
+constexpr const char* kMapScript = R"PY(
+import sys, torch
+m = torch.jit.load(sys.argv[1])
+pts = torch.tensor([[float(v) for v in l.split()] for l in open(sys.argv[2]) if l.strip()],
+                   dtype=torch.float32)
+with torch.no_grad():
+    h = m(pts)
+    f = m.features(pts)
+g = m.sdf_and_gradient(pts)[1]
+rows = torch.cat([h.unsqueeze(1), f, g], 1).double().tolist()
+with open(sys.argv[3], "w") as o:
+    for r in rows:
+        o.write(" ".join("%.9g" % v for v in r) + "\n")
+print("python: map module ok", tuple(f.shape))
+)PY";
+
+constexpr const char* kDecoderScript = R"PY(
+import sys, torch
+m = torch.jit.load(sys.argv[1])
+f = torch.tensor([[float(v) for v in l.split()] for l in open(sys.argv[2]) if l.strip()],
+                 dtype=torch.float32)
+with torch.no_grad():
+    h = m(f)
+with open(sys.argv[3], "w") as o:
+    for v in h.double().tolist():
+        o.write("%.9g\n" % v)
+print("python: decoder module ok", tuple(h.shape))
+)PY";
+
+struct Written {
+  std::string dir, map, decoder;
+};
+
+Written write_map(const std::string& name, bool sparse) {
+  Written w;
+  w.dir = test::temp_dir(name);
+  w.map = w.dir + "/map.higs";
+  w.decoder = w.dir + "/sdf_decoder.pt";
+  SdfMap map = test::random_map(sparse, test::tilted_pose(), 21);
+  save_sdf_map(w.map, map);
+  save_sdf_decoder(w.decoder, map.field->decoder());
+  return w;
+}
+
+void check_python_map(const Written& w, bool sparse) {
+  const std::string pt = w.dir + "/map.pt";
+  auto r = test::run_command(test::bin("higs_infer") + " export --map " + w.map + " --decoder " +
+                             w.decoder + " --out " + pt);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(pt + ".config.json"));
+
+  // Expected values from the C++ model as saved on disk.
+  SdfMap map = load_sdf_map(w.map, load_sdf_decoder(w.decoder));
+  const auto pts = test::probe_points(map, 300, 22);
+  auto [h, g] = map.field->sdf_and_gradient(pts);
+  torch::Tensor f;
+  {
+    torch::NoGradGuard no_grad;
+    const Eigen::Matrix4d T = map.field->T_world_submap().inverse();
+    auto R = torch::empty({3, 3}), t = torch::empty({3});
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) R[i][j] = T(i, j);
+      t[i] = T(i, 3);
+    }
+    f = map.field->grid()->query(torch::addmm(t, pts, R.t()));
+  }
+  // The text round trip of the points is exact at 9 digits; compare the
+  // C++ values at the points Python reads back.
+  write_rows(w.dir + "/points.txt", pts);
+  write_file_atomic(w.dir + "/check.py", kMapScript);
+  r = test::run_command(std::string(kPython) + " " + w.dir + "/check.py " + pt + " " + w.dir +
+                        "/points.txt " + w.dir + "/python.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto rows = read_rows(w.dir + "/python.txt");
+  ASSERT_EQ(int64_t(rows.size()), pts.size(0));
+  const int64_t D = f.size(1);
+  double max_h = 0, max_f = 0, max_g = 0, g_scale = 1;
+  int64_t sparse_zero = 0;
+  for (int64_t i = 0; i < pts.size(0); ++i) {
+    ASSERT_EQ(int64_t(rows[i].size()), 1 + D + 3);
+    max_h = std::max(max_h, std::abs(rows[i][0] - h[i].item<double>()));
+    bool fine_zero = true;
+    for (int64_t d = 0; d < D; ++d) {
+      max_f = std::max(max_f, std::abs(rows[i][1 + d] - f[i][d].item<double>()));
+      if (d >= 4 && rows[i][1 + d] != 0.0) fine_zero = false;
+    }
+    sparse_zero += fine_zero;
+    for (int a = 0; a < 3; ++a) {
+      g_scale = std::max(g_scale, std::abs(g[i][a].item<double>()));
+      max_g = std::max(max_g, std::abs(rows[i][1 + D + a] - g[i][a].item<double>()));
+    }
+  }
+  EXPECT_LT(max_h, 1e-5);
+  EXPECT_LT(max_f, 1e-5);
+  EXPECT_LT(max_g, 1e-5 * g_scale);
+  if (sparse) EXPECT_GT(sparse_zero, 10);  // cells without sparse features read zero
+}
+
+TEST(ExportCli, PythonLoadsDenseMapAndMatches) {
+  HIGS_REQUIRE_PYTHON_TORCH();
+  check_python_map(write_map("export_dense", false), false);
+}
+
+TEST(ExportCli, PythonLoadsSparseMapAndMatches) {
+  HIGS_REQUIRE_PYTHON_TORCH();
+  check_python_map(write_map("export_sparse", true), true);
+}
+
+TEST(ExportCli, PythonLoadsBareDecoder) {
+  HIGS_REQUIRE_PYTHON_TORCH();
+  const Written w = write_map("export_decoder", false);
+  const std::string pt = w.dir + "/decoder_ts.pt";
+  auto r = test::run_command(test::bin("higs_infer") + " export --decoder " + w.decoder +
+                             " --out " + pt);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  torch::manual_seed(5);
+  const auto feats = torch::randn({200, 8});
+  write_rows(w.dir + "/features.txt", feats);
+  // Compare at the features as Python parses them (9 digits).
+  std::vector<float> parsed;
+  for (const auto& row : read_rows(w.dir + "/features.txt"))
+    for (double v : row) parsed.push_back(float(v));
+  const auto f = torch::tensor(parsed).reshape({-1, 8});
+  SdfDecoder decoder = load_sdf_decoder(w.decoder);
+  torch::NoGradGuard no_grad;
+  const auto h = decoder->forward(f);
+  write_file_atomic(w.dir + "/check.py", kDecoderScript);
+  r = test::run_command(std::string(kPython) + " " + w.dir + "/check.py " + pt + " " + w.dir +
+                        "/features.txt " + w.dir + "/python.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto rows = read_rows(w.dir + "/python.txt");
+  ASSERT_EQ(int64_t(rows.size()), 200);
+  double max_d = 0;
+  for (int64_t i = 0; i < 200; ++i) max_d = std::max(max_d, std::abs(rows[i][0] - h[i].item<double>()));
+  EXPECT_LT(max_d, 1e-5);
+}
+
+TEST(ExportCli, DefaultDecoderComesFromWeightsDir) {
+  const Written w = write_map("export_weights_dir", false);
+  auto r = test::run_command("HIGS_WEIGHTS_DIR=" + w.dir + " " + test::bin("higs_infer") +
+                             " export --map " + w.map + " --out " + w.dir + "/map.pt");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_command("HIGS_WEIGHTS_DIR=" + w.dir + "/nowhere " + test::bin("higs_infer") +
+                        " export --map " + w.map + " --out " + w.dir + "/map2.pt");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("sdf_decoder.pt"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("HIGS_WEIGHTS_DIR"), std::string::npos) << r.output;
+}
+
+TEST(ExportCli, RejectsAnotherDecoderAndMissingInputs) {
+  const Written w = write_map("export_errors", false);
+  torch::manual_seed(99);
+  SdfDecoder other(SdfDecoderConfig{});
+  save_sdf_decoder(w.dir + "/other.pt", other);
+  auto r = test::run_command(test::bin("higs_infer") + " export --map " + w.map + " --decoder " +
+                             w.dir + "/other.pt --out " + w.dir + "/map.pt");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("decoder"), std::string::npos) << r.output;
+  r = test::run_command(test::bin("higs_infer") + " export --map " + w.map + " --decoder " +
+                        w.dir + "/other.pt --allow-other-decoder --out " + w.dir + "/map.pt");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_command(test::bin("higs_infer") + " export --out " + w.dir + "/x.pt");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--map"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace higs
