@@ -1,5 +1,6 @@
 #include "core/point_table_io.h"
 
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -53,8 +54,10 @@ torch::Tensor read_text_points(const std::string& path) {
       continue;
     }
     if (n != 3) {
+      for (auto& ch : line) ch = std::isprint(static_cast<unsigned char>(ch)) ? ch : '?';
       throw Error("points file '" + path + "' line " + std::to_string(line_no) +
-                  ": expected three numbers x y z, got '" + line + "'");
+                  ": expected three numbers x y z, got '" + line.substr(0, 60) +
+                  (line.size() > 60 ? "...'" : "'"));
     }
     seen_data = true;
     values.insert(values.end(), xyz, xyz + 3);

@@ -143,7 +143,9 @@ TEST(SdfCli, QueryReadsPlyAndNpyPoints) {
                                             f.dir + "/" + in + " --out " + out));
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const auto t = read_npy(out);
-    ASSERT_EQ(t.sizes(), torch::IntArrayRef({3, 5}));
+    ASSERT_EQ(t.dim(), 2);
+    ASSERT_EQ(t.size(0), 3);
+    ASSERT_EQ(t.size(1), 5);
     EXPECT_NEAR(t[0][3].item<double>(), 0.0, 0.01);
     EXPECT_NEAR(t[1][3].item<double>(), 0.3, 0.01);
     EXPECT_TRUE(torch::allclose(t.slice(1, 0, 3), pts));
