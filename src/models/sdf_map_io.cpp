@@ -7,13 +7,14 @@ namespace higs {
 
 void save_sdf_map(const std::string& path, const SdfMap& map) {
   if (!map.field) throw Error("save_sdf_map: no SDF field to save to '" + path + "'");
+  SdfField field = map.field;  // the holder's non-const accessors; same module
   HigsMap out;
   Submap s;
-  s.T_world_submap = map.field->T_world_submap();
-  s.grids.emplace("sdf", map.field->grid());
+  s.T_world_submap = field->T_world_submap();
+  s.grids.emplace("sdf", field->grid());
   if (map.observed) s.grids.emplace("observed", map.observed);
   out.submaps.push_back(std::move(s));
-  out.decoders.push_back({"sdf", module_content_hash(*map.field->decoder())});
+  out.decoders.push_back({"sdf", module_content_hash(*field->decoder())});
   out.info = map.info;
   save_map(path, out);
 }
