@@ -66,7 +66,8 @@ torch::Tensor read_npy(const std::string& path) {
   }
   std::vector<int64_t> shape;
   const std::string dims = m[1];
-  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), std::regex("\\d+"));
+  const std::regex number("\\d+");
+  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), number);
        it != std::sregex_iterator(); ++it) {
     shape.push_back(std::stoll(it->str()));
   }

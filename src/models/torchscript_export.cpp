@@ -31,7 +31,7 @@ def _level(self, p: Tensor, inside: Tensor, F: Tensor, Q: Tensor, voxel: Tensor,
     u = (p - self.bounds_min) / voxel
     cell = torch.minimum(torch.maximum(torch.floor(u), torch.zeros_like(u)), last_cell).detach()
     t = u - cell
-    i0 = cell.to(torch.long)
+    i0 = cell.long()
     base = i0[:, 0] * sx + i0[:, 1] * sy + i0[:, 2]
     q = Q.reshape([-1])
     for k in range(8):
@@ -44,7 +44,7 @@ def _level(self, p: Tensor, inside: Tensor, F: Tensor, Q: Tensor, voxel: Tensor,
         w = wx * wy * wz
         rows = base + (bx * sx + by * sy + bz)
         if sparse:
-            rows = q.index_select(0, rows).to(torch.long)
+            rows = q.index_select(0, rows).long()
         valid = inside & (rows >= 0)
         gathered = F.index_select(0, rows.clamp_min(0))
         out = out + gathered * (w * valid.to(w.dtype)).unsqueeze(1)
@@ -61,7 +61,7 @@ def to_submap(self, points: Tensor) -> Tensor:
 
 constexpr const char* kForwardSource = R"JIT(
 def forward(self, points: Tensor) -> Tensor:
-    return self.decoder(self.features(points))
+    return self.decoder.forward(self.features(points))
 
 def sdf_and_gradient(self, points: Tensor) -> Tuple[Tensor, Tensor]:
     x = points.detach().clone().requires_grad_(True)

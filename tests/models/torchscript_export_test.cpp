@@ -41,10 +41,14 @@ void expect_map_parity(SdfMap map, torch::jit::Module& m, const torch::Tensor& p
   torch::NoGradGuard no_grad;
   const auto f_cpp = cpp_features(map, pts);
   const auto f_ts = m.get_method("features")({pts}).toTensor();
-  EXPECT_LT(max_abs_diff(f_cpp, f_ts), kTol);
+  const double df = max_abs_diff(f_cpp, f_ts);
+  EXPECT_LT(df, kTol);
   const auto h_cpp = map.field->forward(pts);
   const auto h_ts = m.forward({pts}).toTensor();
-  EXPECT_LT(max_abs_diff(h_cpp, h_ts), kTol);
+  const double dh = max_abs_diff(h_cpp, h_ts);
+  EXPECT_LT(dh, kTol);
+  std::printf("  %lld points: max |features diff| %.3g, max |sdf diff| %.3g\n",
+              static_cast<long long>(pts.size(0)), df, dh);
   // Some probes must be outside (zero rows) and some inside, else the test says little.
   const auto zero_rows = (f_ts.abs().sum(1) == 0).sum().item<int64_t>();
   EXPECT_GT(zero_rows, 0);
@@ -112,11 +116,11 @@ TEST(TorchScriptExport, WrongShapesFailClearly) {
   try {
     m.forward({torch::zeros({5, 2})});
     FAIL() << "expected an error";
-  } catch (const c10::Error& e) {
+  } catch (const std::exception& e) {  // torch::jit::JITException
     EXPECT_NE(std::string(e.what()).find("points must be [N,3]"), std::string::npos) << e.what();
   }
   auto d = m.attr("decoder").toModule();
-  EXPECT_THROW(d.forward({torch::zeros({5, 7})}), c10::Error);
+  EXPECT_ANY_THROW(d.forward({torch::zeros({5, 7})}));
 }
 
 TEST(TorchScriptExport, ExportedTensorsAreCopies) {
