@@ -55,10 +55,14 @@ void run_eval(const AppState& state, const EvalOptions& o, bool threshold_set) {
 void add_eval_command(CLI::App& app, AppState& state) {
   auto o = std::make_shared<EvalOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "eval",
-      "Compare a mesh with a ground-truth mesh: accuracy, completeness, Chamfer-L1 (metres),\n"
-      "precision / recall / F-score at a threshold; writes JSON (config section \"eval\").\n"
-      "--observed restricts completeness and recall to ground truth near the given points.");
+      "eval", "Compare a mesh with a ground-truth mesh (Chamfer-L1, F-score) and write JSON");
+  cmd->footer(
+      "Both meshes are sampled by area (eval.num_samples points each; a PLY without faces is\n"
+      "used as its points). accuracy_m = mean distance pred -> gt, completeness_m = gt -> pred,\n"
+      "chamfer_l1_m = their mean; precision / recall / fscore (0..1) at fscore_threshold_m.\n"
+      "--observed restricts completeness and recall to ground truth within\n"
+      "eval.region_radius_m of the given points. Config section \"eval\": threshold_m,\n"
+      "num_samples, seed, region_radius_m.");
   cmd->add_option("--mesh", o->mesh, "Predicted mesh (.ply)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--gt", o->gt, "Ground-truth mesh (.ply)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Metrics file (.json)")->required();

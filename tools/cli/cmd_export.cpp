@@ -45,11 +45,12 @@ void run_export(const AppState& state, const ExportOptions& o) {
 void add_export_command(CLI::App& app, AppState& state) {
   auto o = std::make_shared<ExportOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "export",
-      "Export an SDF map (--map) or an SDF decoder (--decoder only) as a TorchScript module.\n"
+      "export", "Export an SDF map (--map) or a bare SDF decoder (--decoder) as TorchScript");
+  cmd->footer(
       "Map module: forward(points[N,3] world) -> sdf[N]; features(points) -> [N, sum d_l];\n"
-      "sdf_and_gradient(points) -> (sdf[N], grad[N,3]). Decoder module: forward(features[N,D])\n"
-      "-> sdf[N]. Load with torch.jit.load(path) in Python or torch::jit::load in C++.");
+      "  sdf_and_gradient(points) -> (sdf[N], grad[N,3]); to_submap(points).\n"
+      "Decoder module: forward(features[N,D]) -> sdf[N].\n"
+      "Load with torch.jit.load(path) in Python or torch::jit::load(path) in C++.");
   o->input.add_options(cmd, false);
   cmd->add_option("--out", o->out, "Output TorchScript file (.pt)")->required();
   cmd->callback([&state, o] { state.action = [&state, o] { run_export(state, *o); }; });

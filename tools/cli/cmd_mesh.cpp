@@ -41,9 +41,12 @@ void run_mesh(const AppState& state, const MeshOptions& o, bool voxel_set) {
 void add_mesh_command(CLI::App& app, AppState& state) {
   auto o = std::make_shared<MeshOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "mesh",
-      "Extract the zero level set of an SDF map as a PLY mesh (marching cubes over the grid\n"
-      "bounds, only cubes inside the map's observed space; config section \"mesh\")");
+      "mesh", "Extract the zero level set of an SDF map as a PLY mesh (marching cubes)");
+  cmd->footer(
+      "The lattice spans the SDF grid's bounds (submap frame); only cubes whose 8 corners lie\n"
+      "in the map's observed space give triangles; vertices are written in the world frame.\n"
+      "Config section \"mesh\": voxel_size_m, chunk_vertices, iso, compute_normals.\n"
+      "The effective settings go to OUT.config.json.");
   o->input.add_options(cmd, true);
   cmd->add_option("--out", o->out, "Output mesh (.ply)")->required();
   cmd->add_option("--voxel", o->voxel_m, "Marching-cubes lattice spacing in metres")

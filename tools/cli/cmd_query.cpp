@@ -67,9 +67,9 @@ void run_query(const AppState& state, const QueryOptions& o) {
 void add_query_command(CLI::App& app, AppState& state) {
   auto o = std::make_shared<QueryOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "query",
-      "Evaluate an SDF map at points: signed distance (metres, > 0 in free space) and its\n"
-      "spatial gradient.\n"
+      "query", "Evaluate an SDF map at points: signed distance and spatial gradient");
+  cmd->footer(
+      "SDF in metres, > 0 in free space; gradient by autograd through the grid query.\n"
       "Input (--points, by extension): .ply = the vertices of a point cloud or mesh;\n"
       "  .npy = float32/float64 array [N,3]; anything else = text, one 'x y z' per line\n"
       "  (spaces, tabs or commas; '#' comments and a non-numeric header line skipped).\n"
@@ -78,7 +78,7 @@ void add_query_command(CLI::App& app, AppState& state) {
       "  .npy = float32 array [N,8] or [N,5]; .csv = comma-separated with a header row;\n"
       "  anything else = space-separated text with a '# x y z ...' first line.\n"
       "  observed = 1 inside the map's observed space, else 0 (values there are not\n"
-      "  supported by data; outside the grid bounds the features are zero).");
+      "  backed by data; outside the grid bounds the features are zero).");
   o->input.add_options(cmd, true);
   cmd->add_option("--points", o->points, "Points file (.ply, .npy or text)")
       ->required()

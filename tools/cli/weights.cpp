@@ -25,7 +25,8 @@ std::string default_weights_path(const std::string& file) {
   const fs::path path = (dir / file).lexically_normal();
   if (!fs::is_regular_file(path)) {
     throw Error("weights file '" + path.string() + "' (from " + from +
-                ") not found; pass the file explicitly or set HIGS_WEIGHTS_DIR");
+                ") not found; pass its path on the command line (e.g. --decoder FILE) or set "
+                "HIGS_WEIGHTS_DIR");
   }
   return path.string();
 }
