@@ -4,8 +4,12 @@ namespace higs::cli {
 
 // Defined in cmd_<name>.cpp.
 void add_synth_command(CLI::App& app, AppState& state);
+void add_render_command(CLI::App& app, AppState& state);
 
-void add_infer_commands(CLI::App& app, AppState& state) { add_synth_command(app, state); }
+void add_infer_commands(CLI::App& app, AppState& state) {
+  add_synth_command(app, state);
+  add_render_command(app, state);
+}
 
 void add_train_commands(CLI::App& app, AppState& state) {}
 

@@ -1,0 +1,135 @@
+// TSDF fusion baseline and the mesh rasteriser on synthetic rooms: per
+// scene, fusion time, map memory and reconstruction quality (observed
+// region) at each voxel size, measured on the same frames in the same run;
+// then the rasteriser on the fused mesh and on a ~1M-triangle sphere.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "core/dataset_synth.h"
+#include "core/eigen_bridge.h"
+#include "core/file_util.h"
+#include "core/mesh_metrics.h"
+#include "core/mesh_render.h"
+#include "slam/tsdf_fusion.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Latitude-longitude sphere of radius 1 with 2 n^2 triangles (poles pinched).
+higs::TriangleMesh uv_sphere(int64_t n) {
+  const auto opt = torch::TensorOptions().dtype(torch::kFloat32);
+  const torch::Tensor th = torch::linspace(0, M_PI, n + 1, opt).view({-1, 1});
+  const torch::Tensor ph = torch::linspace(0, 2 * M_PI, n + 1, opt).view({1, -1});
+  higs::TriangleMesh m;
+  m.vertices = torch::stack({torch::sin(th) * torch::cos(ph), torch::sin(th) * torch::sin(ph),
+                             torch::cos(th).expand({n + 1, n + 1})},
+                            2)
+                   .view({-1, 3});
+  const torch::Tensor i = torch::arange(n).view({-1, 1}), j = torch::arange(n).view({1, -1});
+  const torch::Tensor a = (i * (n + 1) + j).flatten(), b = a + 1, c = a + n + 1, d = c + 1;
+  m.faces = torch::cat({torch::stack({a, c, b}, 1), torch::stack({b, c, d}, 1)});
+  return m;
+}
+
+torch::Tensor observed_points(const std::vector<higs::Frame>& frames, int stride) {
+  std::vector<torch::Tensor> parts;
+  for (size_t k = 0; k < frames.size(); k += stride) {
+    const higs::Frame& f = frames[k];
+    const Eigen::Matrix3d R = f.T_world_sensor.topLeftCorner<3, 3>();
+    const Eigen::Vector3d t = f.T_world_sensor.topRightCorner<3, 1>();
+    parts.push_back(torch::matmul(f.camera.unproject(f.depth), higs::to_tensor(R, torch::kFloat32).t()) +
+                    torch::tensor({t.x(), t.y(), t.z()}, torch::kFloat32));
+  }
+  return torch::cat(parts);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("bench_tsdf");
+  std::vector<uint64_t> seeds{1000};
+  std::vector<double> voxels{0.1, 0.02};
+  int64_t frames_n = 100, sphere_n = 708;
+  int width = 320, height = 240, threads = 0;
+  std::string json_file;
+  app.add_option("--seeds", seeds, "synthetic scene seeds")->capture_default_str();
+  app.add_option("--voxels", voxels, "voxel sizes (m)")->capture_default_str();
+  app.add_option("--frames", frames_n, "frames per scene")->capture_default_str();
+  app.add_option("--width", width, "frame width")->capture_default_str();
+  app.add_option("--height", height, "frame height")->capture_default_str();
+  app.add_option("--sphere-n", sphere_n, "render test sphere: 2 n^2 triangles")->capture_default_str();
+  app.add_option("--threads", threads, "torch threads (0 = default)");
+  app.add_option("--json", json_file, "write results as JSON");
+  CLI11_PARSE(app, argc, argv);
+  if (threads > 0) torch::set_num_threads(threads);
+  torch::NoGradGuard no_grad;
+
+  higs::Json rows = higs::Json::array();
+  std::printf("%-6s %-7s %9s %9s %10s %9s %9s %9s\n", "scene", "voxel_m", "frames", "time_s",
+              "memory_MB", "chamf_cm", "fscore%", "faces");
+  higs::TriangleMesh fine_mesh;
+  for (uint64_t seed : seeds) {
+    higs::SynthDatasetConfig sc;
+    sc.seed = seed;
+    sc.frames = frames_n;
+    sc.features = false;
+    sc.utterances = false;
+    sc.render.width = width;
+    sc.render.height = height;
+    const higs::SynthDataset ds(sc);
+    std::vector<higs::Frame> frames;
+    for (int64_t i = 0; i < ds.size(); ++i) frames.push_back(ds.frame(i));
+    const torch::Tensor observed = observed_points(frames, 5);
+    for (double voxel : voxels) {
+      higs::TsdfFusionConfig tc;
+      tc.voxel_size_m = voxel;
+      const auto t0 = Clock::now();
+      const higs::TsdfVolume vol = higs::fuse_frames(frames, tc);
+      const double fuse_s = seconds_since(t0);
+      const auto t1 = Clock::now();
+      const higs::TriangleMesh mesh = vol.extract_mesh();
+      const double mesh_s = seconds_since(t1);
+      const auto m = higs::evaluate_mesh_observed(mesh, *ds.ground_truth()->mesh, {}, observed);
+      std::printf("%-6llu %-7.3f %9lld %9.2f %10.1f %9.2f %9.1f %9lld\n",
+                  static_cast<unsigned long long>(seed), voxel, static_cast<long long>(frames_n),
+                  fuse_s, vol.memory_bytes() / 1e6, 100 * m.chamfer_l1_m, 100 * m.fscore,
+                  static_cast<long long>(mesh.num_faces()));
+      rows.push_back({{"seed", seed}, {"voxel_size_m", voxel}, {"frames", frames_n},
+                      {"fusion_s", fuse_s}, {"mesh_s", mesh_s},
+                      {"memory_bytes", vol.memory_bytes()}, {"metrics", m.to_json()},
+                      {"faces", mesh.num_faces()}});
+      if (voxel == voxels.back()) fine_mesh = mesh;
+    }
+  }
+
+  higs::MeshRenderConfig rc;
+  const higs::PinholeCamera cam = rc.camera();
+  higs::Json renders = higs::Json::array();
+  const higs::TriangleMesh sphere = uv_sphere(sphere_n);
+  std::printf("\n%-28s %12s %10s\n", "render 640x480", "faces", "time_s");
+  for (const auto& [name, mesh] :
+       std::vector<std::pair<std::string, const higs::TriangleMesh*>>{{"fused room (finest)", &fine_mesh},
+                                                                      {"uv sphere", &sphere}}) {
+    const Eigen::Matrix4d T = higs::default_mesh_view(*mesh, cam, higs::MeshView::kOblique);
+    higs::render_mesh(*mesh, cam, T, rc);  // warm-up
+    const auto t0 = Clock::now();
+    const higs::MeshRender r = higs::render_mesh(*mesh, cam, T, rc);
+    const double s = seconds_since(t0);
+    std::printf("%-28s %12lld %10.3f\n", name.c_str(), static_cast<long long>(mesh->num_faces()), s);
+    renders.push_back({{"mesh", name}, {"faces", mesh->num_faces()}, {"render_s", s}});
+  }
+  if (!json_file.empty()) {
+    const higs::Json j{{"threads", torch::get_num_threads()}, {"width", width}, {"height", height},
+                       {"tsdf", rows}, {"render", renders}};
+    higs::write_file_atomic(json_file, j.dump(2) + "\n");
+  }
+  return 0;
+}
