@@ -63,15 +63,24 @@ inline bool project_face(const float* P, const int64_t* F, int64_t f, const Pinh
   return true;
 }
 
+// True when face f's normal (b - a) x (c - a) points away from the camera
+// (the camera sits at the origin of P's frame).
+inline bool facing_away(const float* P, const int64_t* F, int64_t f) {
+  const Eigen::Map<const Eigen::Vector3f> a(P + 3 * F[3 * f]), b(P + 3 * F[3 * f + 1]),
+      c(P + 3 * F[3 * f + 2]);
+  return (b - a).cross(c - a).dot(a) >= 0.f;
+}
+
 // Rasterises every face into the packed z-buffer (pixel centres at integer
 // coordinates, both orientations, depth interpolated as 1/z in screen space).
 void rasterize(const float* P, const int64_t* F, int64_t num_faces, const PinholeCamera& cam,
-               float near_m, std::atomic<uint64_t>* zbuf) {
+               float near_m, bool cull_back, std::atomic<uint64_t>* zbuf) {
   const int w = cam.width, h = cam.height;
   at::parallel_for(0, num_faces, kFacesPerTask, [&](int64_t f0, int64_t f1) {
     Screen s;
     for (int64_t f = f0; f < f1; ++f) {
       if (!project_face(P, F, f, cam, near_m, s)) continue;
+      if (cull_back && facing_away(P, F, f)) continue;
       const double area = edge(s.u[0], s.v[0], s.u[1], s.v[1], s.u[2], s.v[2]);
       if (!(std::abs(area) > 1e-12)) continue;
       const int x0 = std::max(0, static_cast<int>(std::ceil(std::min({s.u[0], s.u[1], s.u[2]}))));
@@ -110,6 +119,7 @@ MeshRenderConfig MeshRenderConfig::from_json(const Json& j, const std::string& p
   r.get("headlight", c.headlight);
   r.get("key_light", c.key_light);
   r.get("vertex_colors", c.vertex_colors);
+  r.get("cull_back_faces", c.cull_back_faces);
   r.get("base_rgb", c.base_rgb);
   r.get("background_rgb", c.background_rgb);
   r.finish();
@@ -121,6 +131,7 @@ Json MeshRenderConfig::to_json() const {
   return Json{{"width", width},         {"height", height},       {"hfov_deg", hfov_deg},
               {"near_m", near_m},       {"ambient", ambient},     {"headlight", headlight},
               {"key_light", key_light}, {"vertex_colors", vertex_colors},
+              {"cull_back_faces", cull_back_faces},
               {"base_rgb", base_rgb},   {"background_rgb", background_rgb}};
 }
 
@@ -173,7 +184,8 @@ MeshRender render_mesh(const TriangleMesh& mesh, const PinholeCamera& cam,
 
   std::unique_ptr<std::atomic<uint64_t>[]> zbuf(new std::atomic<uint64_t>[n]);
   for (int64_t i = 0; i < n; ++i) zbuf[i].store(kEmpty, std::memory_order_relaxed);
-  rasterize(p, f, mesh.num_faces(), cam, static_cast<float>(config.near_m), zbuf.get());
+  rasterize(p, f, mesh.num_faces(), cam, static_cast<float>(config.near_m),
+            config.cull_back_faces, zbuf.get());
 
   const bool use_colors = config.vertex_colors && mesh.colors.defined();
   const torch::Tensor colors = use_colors ? mesh.colors.contiguous() : torch::Tensor();

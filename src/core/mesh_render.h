@@ -28,6 +28,11 @@ struct MeshRenderConfig {
   double headlight = 0.60;
   double key_light = 0.15;    // light from the upper left of the image
   bool vertex_colors = true;  // use mesh.colors when present
+  // Skip faces seen from behind (normal (b - a) x (c - a) pointing away from
+  // the camera). Marching-cubes faces point into free space, so a room seen
+  // from outside shows its floor and far walls through the culled ceiling
+  // and near walls.
+  bool cull_back_faces = true;
   std::vector<double> base_rgb{0.78, 0.78, 0.80};      // surface colour without vertex colours
   std::vector<double> background_rgb{1.0, 1.0, 1.0};
 
@@ -45,7 +50,8 @@ struct MeshRender {
 
 // Renders `mesh` (vertices [V,3] float32 world, faces [F,3] int64, colors
 // [V,3] uint8 optional) seen by `camera` at pose T_world_cam (OpenCV camera:
-// x right, y down, z forward). Both faces of a triangle are drawn.
+// x right, y down, z forward). Both sides of a triangle are drawn unless
+// config.cull_back_faces.
 MeshRender render_mesh(const TriangleMesh& mesh, const PinholeCamera& camera,
                        const Eigen::Matrix4d& T_world_cam, const MeshRenderConfig& config);
 
@@ -54,7 +60,8 @@ enum class MeshView { kTop, kOblique };
 // A pose that shows the whole mesh's bounding box: kTop looks straight down
 // (-z) with world +x to the right and +y up in the image; kOblique looks at
 // the box centre from 45 degrees above the horizon (azimuth 30 degrees from
-// the -y side), far enough for the bounding sphere to fit the view.
+// the -y side). The camera is as close as it can be with all eight box
+// corners inside the image (and a 6 % margin).
 Eigen::Matrix4d default_mesh_view(const TriangleMesh& mesh, const PinholeCamera& camera,
                                   MeshView view);
 

@@ -53,7 +53,9 @@ TEST(MeshRender, CubeFromAboveCoversTheProjectedSquareAtDepthTwo) {
       expected += inside;
       covered += depth[v][u] > 0;
       EXPECT_EQ(depth[v][u] > 0, inside) << u << "," << v;
-      if (inside) EXPECT_NEAR(depth[v][u], 2.0f, 1e-5f);
+      if (inside) {
+        EXPECT_NEAR(depth[v][u], 2.0f, 1e-5f);
+      }
     }
   }
   EXPECT_EQ(covered, expected);
@@ -116,6 +118,19 @@ TEST(MeshRender, VertexColoursAndBehindCameraFaces) {
   const MeshRender empty = render_mesh(cube, cam, away, cfg);
   EXPECT_EQ(empty.depth.count_nonzero().item<int64_t>(), 0);
   EXPECT_EQ((empty.face >= 0).sum().item<int64_t>(), 0);
+}
+
+TEST(MeshRender, BackFacesAreCulledUnlessTwoSided) {
+  MeshRenderConfig cfg = small_config();
+  const PinholeCamera cam = cfg.camera();
+  TriangleMesh inside_out = unit_cube();
+  inside_out.faces = inside_out.faces.index_select(1, torch::tensor({0, 2, 1}));
+  EXPECT_EQ(render_mesh(inside_out, cam, top_pose(), cfg).depth.count_nonzero().item<int64_t>(), 0);
+  cfg.cull_back_faces = false;
+  const MeshRender r = render_mesh(inside_out, cam, top_pose(), cfg);
+  EXPECT_GT(r.depth.count_nonzero().item<int64_t>(), 7000);
+  // Two-sided, the nearest surface is still the top face at depth 2.
+  EXPECT_NEAR(r.depth[80][100].item<float>(), 2.0f, 1e-5f);
 }
 
 TEST(MeshRender, PoseStringAndConfig) {

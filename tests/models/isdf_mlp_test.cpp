@@ -70,8 +70,8 @@ TEST(IsdfMlp, GradientsWithRespectToPointsAndWeightsAreFinite) {
   EXPECT_EQ(g.sizes(), p.sizes());
   EXPECT_TRUE(torch::isfinite(g).all().item<bool>());
   EXPECT_GT(g.abs().sum().item<float>(), 0.0f);
-  // Second order (an Eikonal term) through Softplus.
-  (g.norm(2, 1) - 1).abs().mean().backward();
+  // An SDF term plus a second-order (Eikonal) term through Softplus.
+  (sdf.abs().mean() + (g.norm(2, 1) - 1).abs().mean()).backward();
   for (const auto& w : net->parameters()) {
     ASSERT_TRUE(w.grad().defined());
     EXPECT_TRUE(torch::isfinite(w.grad()).all().item<bool>());

@@ -103,12 +103,12 @@ TEST(TsdfFusion, SyntheticRoomWithinAboutAVoxelOfTheGroundTruth) {
   const TriangleMesh mesh = vol.extract_mesh();
   ASSERT_GT(mesh.num_faces(), 500);
   MeshMetricsConfig mc;
-  mc.num_samples = 30000;
+  mc.num_samples = 100000;
   const ReconstructionMetrics m =
       evaluate_mesh_observed(mesh, *ds.ground_truth()->mesh, mc, torch::cat(observed));
   EXPECT_LT(m.accuracy_m, 0.5 * voxel) << m.to_json().dump();
   EXPECT_LT(m.chamfer_l1_m, 1.0 * voxel) << m.to_json().dump();
-  EXPECT_GT(m.fscore, 0.6) << m.to_json().dump();
+  EXPECT_GT(m.fscore, 0.7) << m.to_json().dump();
 }
 
 TEST(TsdfFusion, ConfigAndErrors) {

@@ -11,8 +11,11 @@
 #include "core/dataset_synth.h"
 #include "core/eigen_bridge.h"
 #include "core/file_util.h"
+#include "core/image_write.h"
 #include "core/mesh_metrics.h"
 #include "core/mesh_render.h"
+#include "core/ply_io.h"
+#include "core/sdf_slice.h"
 #include "slam/tsdf_fusion.h"
 
 namespace {
@@ -51,6 +54,37 @@ torch::Tensor observed_points(const std::vector<higs::Frame>& frames, int stride
   return torch::cat(parts);
 }
 
+// Mesh, oblique render and a TSDF slice at 1 m height (observed voxels only).
+void save_pictures(const std::string& dir, uint64_t seed, double voxel, const higs::TsdfVolume& vol,
+                   const higs::TriangleMesh& mesh) {
+  char stem[128];
+  std::snprintf(stem, sizeof(stem), "%s/tsdf_%llu_%03dcm", dir.c_str(),
+                static_cast<unsigned long long>(seed), static_cast<int>(std::lround(voxel * 100)));
+  higs::make_dirs(dir);
+  higs::write_ply(std::string(stem) + ".ply", mesh);
+  higs::MeshRenderConfig rc;
+  const higs::PinholeCamera cam = rc.camera();
+  higs::write_image(std::string(stem) + "_render.png",
+                    higs::render_mesh(mesh, cam, higs::default_mesh_view(mesh, cam, higs::MeshView::kOblique), rc).image);
+  // Nearest-voxel lookup of the fused field for the slice.
+  const auto lookup = [&vol](const torch::Tensor& p, const torch::Tensor& grid) {
+    const auto& o = vol.origin();
+    const auto d = vol.dims();
+    const torch::Tensor origin = torch::tensor({o.x(), o.y(), o.z()}, torch::kFloat32);
+    const torch::Tensor idx = torch::round((p - origin) / static_cast<float>(vol.config().voxel_size_m)).to(torch::kLong);
+    const torch::Tensor i = idx.select(1, 0).clamp(0, d[0] - 1), j = idx.select(1, 1).clamp(0, d[1] - 1),
+                        k = idx.select(1, 2).clamp(0, d[2] - 1);
+    return grid.index({i, j, k});
+  };
+  const auto& o = vol.origin();
+  const auto d = vol.dims();
+  const Eigen::Vector3d hi = o + vol.config().voxel_size_m * Eigen::Vector3d(d[0] - 1, d[1] - 1, d[2] - 1);
+  higs::write_sdf_slice_png(
+      std::string(stem) + "_slice.png",
+      [&](const torch::Tensor& p) { return lookup(p, vol.tsdf()); }, o, hi, 1.0, 0.02,
+      [&](const torch::Tensor& p) { return lookup(p, vol.weight()) > 0; }, vol.config().truncation_m());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -59,7 +93,7 @@ int main(int argc, char** argv) {
   std::vector<double> voxels{0.1, 0.02};
   int64_t frames_n = 100, sphere_n = 708;
   int width = 320, height = 240, threads = 0;
-  std::string json_file;
+  std::string json_file, save_dir;
   app.add_option("--seeds", seeds, "synthetic scene seeds")->capture_default_str();
   app.add_option("--voxels", voxels, "voxel sizes (m)")->capture_default_str();
   app.add_option("--frames", frames_n, "frames per scene")->capture_default_str();
@@ -68,6 +102,7 @@ int main(int argc, char** argv) {
   app.add_option("--sphere-n", sphere_n, "render test sphere: 2 n^2 triangles")->capture_default_str();
   app.add_option("--threads", threads, "torch threads (0 = default)");
   app.add_option("--json", json_file, "write results as JSON");
+  app.add_option("--save", save_dir, "write each fused mesh (PLY), its render and a TSDF slice here");
   CLI11_PARSE(app, argc, argv);
   if (threads > 0) torch::set_num_threads(threads);
   torch::NoGradGuard no_grad;
@@ -107,6 +142,7 @@ int main(int argc, char** argv) {
                       {"memory_bytes", vol.memory_bytes()}, {"metrics", m.to_json()},
                       {"faces", mesh.num_faces()}});
       if (voxel == voxels.back()) fine_mesh = mesh;
+      if (!save_dir.empty()) save_pictures(save_dir, seed, voxel, vol, mesh);
     }
   }
 

@@ -20,6 +20,7 @@ struct RenderOptions {
   int width = 0;
   int height = 0;
   double hfov_deg = 0;
+  bool two_sided = false;
 };
 
 constexpr const char* kPosePrefix = "pose:";
@@ -30,6 +31,7 @@ void run_render(const AppState& state, const RenderOptions& o) {
   if (o.width > 0) config.width = o.width;  // flags win over the config file
   if (o.height > 0) config.height = o.height;
   if (o.hfov_deg > 0) config.hfov_deg = o.hfov_deg;
+  if (o.two_sided) config.cull_back_faces = false;
   config.validate("render");
 
   const TriangleMesh mesh = read_ply(o.mesh);
@@ -71,6 +73,8 @@ void add_render_command(CLI::App& app, AppState& state) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--hfov", o->hfov_deg, "Horizontal field of view in degrees (default 60)")
       ->check(CLI::PositiveNumber);
+  cmd->add_flag("--two-sided", o->two_sided,
+                "Draw faces seen from behind too (default: culled, which opens rooms up)");
   cmd->callback([&state, o] { state.action = [&state, o] { run_render(state, *o); }; });
 }
 
