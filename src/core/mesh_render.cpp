@@ -106,6 +106,65 @@ void rasterize(const float* P, const int64_t* F, int64_t num_faces, const Pinhol
 
 Eigen::Vector3d rgb_vector(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
 
+// What the shading of one visible pixel needs (camera-frame geometry).
+struct Shading {
+  const float* P;          // [V,3] vertices
+  const int64_t* F;        // [F,3] faces
+  const uint8_t* colors;   // [V,3] or null
+  const float* normals;    // [V,3] or null (then flat shading)
+  const PinholeCamera& cam;
+  const MeshRenderConfig& config;
+};
+
+// Colour (RGB, 0..255) of pixel (x, y) showing face fi: Lambert terms of
+// the headlight and the key light on the face (or interpolated) normal
+// turned towards the camera, times the (interpolated) albedo.
+Eigen::Vector3d shade_pixel(const Shading& sh, int64_t fi, int x, int y) {
+  const float* P = sh.P;
+  const int64_t* F = sh.F;
+  const PinholeCamera& cam = sh.cam;
+  // Perspective-correct barycentric weights of the pixel centre.
+  double bary[3] = {1.0 / 3, 1.0 / 3, 1.0 / 3};
+  Screen s{};
+  if ((sh.colors || sh.normals) && project_face(P, F, fi, cam, 0.0f, s)) {
+    const double w0 = edge(s.u[1], s.v[1], s.u[2], s.v[2], x, y) / s.z[0];
+    const double w1 = edge(s.u[2], s.v[2], s.u[0], s.v[0], x, y) / s.z[1];
+    const double w2 = edge(s.u[0], s.v[0], s.u[1], s.v[1], x, y) / s.z[2];
+    const double sum = w0 + w1 + w2;
+    if (std::abs(sum) > 0) {
+      bary[0] = w0 / sum, bary[1] = w1 / sum, bary[2] = w2 / sum;
+    }
+  }
+  Eigen::Vector3d nrm = Eigen::Vector3d::Zero();
+  if (sh.normals) {
+    for (int k = 0; k < 3; ++k) {
+      nrm += bary[k] * Eigen::Map<const Eigen::Vector3f>(sh.normals + 3 * F[3 * fi + k]).cast<double>();
+    }
+  }
+  if (!(nrm.norm() > 1e-9)) {
+    const Eigen::Map<const Eigen::Vector3f> a(P + 3 * F[3 * fi]), b(P + 3 * F[3 * fi + 1]),
+        c(P + 3 * F[3 * fi + 2]);
+    nrm = (b - a).cross(c - a).cast<double>();
+  }
+  nrm.normalize();
+  const Eigen::Vector3d ray =
+      Eigen::Vector3d((x - cam.cx) / cam.fx, (y - cam.cy) / cam.fy, 1.0).normalized();
+  if (nrm.dot(ray) > 0) nrm = -nrm;  // the side facing the camera
+  static const Eigen::Vector3d key_dir = Eigen::Vector3d(-0.45, -0.75, -0.5).normalized();
+  const MeshRenderConfig& c = sh.config;
+  const double shade = std::min(
+      1.0, c.ambient + c.headlight * -nrm.dot(ray) + c.key_light * std::max(0.0, nrm.dot(key_dir)));
+  Eigen::Vector3d albedo = rgb_vector(c.base_rgb);
+  if (sh.colors) {
+    albedo.setZero();
+    for (int k = 0; k < 3; ++k) {
+      const uint8_t* ck = sh.colors + 3 * F[3 * fi + k];
+      albedo += bary[k] * Eigen::Vector3d(ck[0], ck[1], ck[2]) / 255.0;
+    }
+  }
+  return albedo * shade * 255.0;
+}
+
 }  // namespace
 
 MeshRenderConfig MeshRenderConfig::from_json(const Json& j, const std::string& path) {
@@ -120,6 +179,7 @@ MeshRenderConfig MeshRenderConfig::from_json(const Json& j, const std::string& p
   r.get("key_light", c.key_light);
   r.get("vertex_colors", c.vertex_colors);
   r.get("cull_back_faces", c.cull_back_faces);
+  r.get("smooth_normals", c.smooth_normals);
   r.get("base_rgb", c.base_rgb);
   r.get("background_rgb", c.background_rgb);
   r.finish();
@@ -131,7 +191,7 @@ Json MeshRenderConfig::to_json() const {
   return Json{{"width", width},         {"height", height},       {"hfov_deg", hfov_deg},
               {"near_m", near_m},       {"ambient", ambient},     {"headlight", headlight},
               {"key_light", key_light}, {"vertex_colors", vertex_colors},
-              {"cull_back_faces", cull_back_faces},
+              {"cull_back_faces", cull_back_faces}, {"smooth_normals", smooth_normals},
               {"base_rgb", base_rgb},   {"background_rgb", background_rgb}};
 }
 
@@ -189,10 +249,13 @@ MeshRender render_mesh(const TriangleMesh& mesh, const PinholeCamera& cam,
 
   const bool use_colors = config.vertex_colors && mesh.colors.defined();
   const torch::Tensor colors = use_colors ? mesh.colors.contiguous() : torch::Tensor();
-  const uint8_t* col = use_colors ? colors.data_ptr<uint8_t>() : nullptr;
-  const Eigen::Vector3d base = rgb_vector(config.base_rgb);
+  const bool use_normals = config.smooth_normals && mesh.normals.defined();
+  const torch::Tensor normals =  // rotated into the camera frame like the vertices
+      use_normals ? torch::matmul(mesh.normals.to(torch::kFloat64), to_tensor(R)).to(torch::kFloat32).contiguous()
+                  : torch::Tensor();
+  Shading sh{p, f, use_colors ? colors.data_ptr<uint8_t>() : nullptr,
+             use_normals ? normals.data_ptr<float>() : nullptr, cam, config};
   const Eigen::Vector3d bg = rgb_vector(config.background_rgb) * 255.0;
-  const Eigen::Vector3d key_dir = Eigen::Vector3d(-0.45, -0.75, -0.5).normalized();
 
   MeshRender out;
   out.image = cv::Mat(h, w, CV_8UC3);
@@ -211,30 +274,7 @@ MeshRender render_mesh(const TriangleMesh& mesh, const PinholeCamera& cam,
           const int64_t fi = static_cast<int64_t>(key & 0xffffffffu);
           depth[i] = unpack_depth(key);
           face_id[i] = fi;
-          const Eigen::Map<const Eigen::Vector3f> a(p + 3 * f[3 * fi]), b(p + 3 * f[3 * fi + 1]),
-              c(p + 3 * f[3 * fi + 2]);
-          Eigen::Vector3d nrm = (b - a).cross(c - a).cast<double>().normalized();
-          const Eigen::Vector3d ray =
-              Eigen::Vector3d((x - cam.cx) / cam.fx, (y - cam.cy) / cam.fy, 1.0).normalized();
-          if (nrm.dot(ray) > 0) nrm = -nrm;  // the side facing the camera
-          const double shade = std::min(1.0, config.ambient + config.headlight * -nrm.dot(ray) +
-                                                 config.key_light * std::max(0.0, nrm.dot(key_dir)));
-          Eigen::Vector3d albedo = base;
-          Screen s{};
-          if (col && project_face(p, f, fi, cam, 0.0f, s)) {
-            // Perspective-correct barycentric weights of the pixel centre.
-            const double w0 = edge(s.u[1], s.v[1], s.u[2], s.v[2], x, y) / s.z[0];
-            const double w1 = edge(s.u[2], s.v[2], s.u[0], s.v[0], x, y) / s.z[1];
-            const double w2 = edge(s.u[0], s.v[0], s.u[1], s.v[1], x, y) / s.z[2];
-            const double sum = w0 + w1 + w2;
-            albedo.setZero();
-            for (int k = 0; k < 3; ++k) {
-              const uint8_t* ck = col + 3 * f[3 * fi + k];
-              const double wk = (k == 0 ? w0 : k == 1 ? w1 : w2) / sum;
-              albedo += wk * Eigen::Vector3d(ck[0], ck[1], ck[2]) / 255.0;
-            }
-          }
-          rgb = albedo * shade * 255.0;
+          rgb = shade_pixel(sh, fi, x, static_cast<int>(y));
         }
         row[x] = cv::Vec3b(cv::saturate_cast<uchar>(rgb.z()), cv::saturate_cast<uchar>(rgb.y()),
                            cv::saturate_cast<uchar>(rgb.x()));

@@ -1,5 +1,5 @@
 // Software rasteriser for triangle meshes: a z-buffer over pixel centres,
-// flat Lambert shading with a headlight (plus a weaker key light fixed to
+// Lambert shading (flat, or with interpolated vertex normals) with a headlight (plus a weaker key light fixed to
 // the camera, for relief), optional per-vertex colours. Used for the mesh
 // pictures of `higs_infer render` and the demo; CPU only, parallel over
 // triangles (depth test through one atomic 64-bit key per pixel: depth bits
@@ -33,6 +33,9 @@ struct MeshRenderConfig {
   // from outside shows its floor and far walls through the culled ceiling
   // and near walls.
   bool cull_back_faces = true;
+  // Interpolate mesh.normals across faces when present (smooth shading);
+  // otherwise, or when false, each face is shaded with its own normal.
+  bool smooth_normals = true;
   std::vector<double> base_rgb{0.78, 0.78, 0.80};      // surface colour without vertex colours
   std::vector<double> background_rgb{1.0, 1.0, 1.0};
 

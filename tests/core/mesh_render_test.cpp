@@ -125,7 +125,11 @@ TEST(MeshRender, BackFacesAreCulledUnlessTwoSided) {
   const PinholeCamera cam = cfg.camera();
   TriangleMesh inside_out = unit_cube();
   inside_out.faces = inside_out.faces.index_select(1, torch::tensor({0, 2, 1}));
-  EXPECT_EQ(render_mesh(inside_out, cam, top_pose(), cfg).depth.count_nonzero().item<int64_t>(), 0);
+  // Culled: the top face is seen from behind, so the view opens onto the
+  // inside of the bottom face at depth 3 (the way a room shows its floor).
+  const MeshRender culled = render_mesh(inside_out, cam, top_pose(), cfg);
+  EXPECT_NEAR(culled.depth[80][100].item<float>(), 3.0f, 1e-5f);
+  EXPECT_EQ(render_mesh(unit_cube(), cam, top_pose(), cfg).depth[80][100].item<float>(), 2.0f);
   cfg.cull_back_faces = false;
   const MeshRender r = render_mesh(inside_out, cam, top_pose(), cfg);
   EXPECT_GT(r.depth.count_nonzero().item<int64_t>(), 7000);
