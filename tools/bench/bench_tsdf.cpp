@@ -16,6 +16,7 @@
 #include "core/mesh_render.h"
 #include "core/ply_io.h"
 #include "core/sdf_slice.h"
+#include "core/synth_sdf.h"
 #include "slam/tsdf_fusion.h"
 
 namespace {
@@ -123,6 +124,24 @@ int main(int argc, char** argv) {
     std::vector<higs::Frame> frames;
     for (int64_t i = 0; i < ds.size(); ++i) frames.push_back(ds.frame(i));
     const torch::Tensor observed = observed_points(frames, 5);
+    if (!save_dir.empty()) {
+      // Ground truth for comparison: the exact SDF slice and the mesh render.
+      const higs::TriangleMesh& gt = *ds.ground_truth()->mesh;
+      const torch::Tensor v = gt.vertices;
+      const Eigen::Vector3d lo(v.select(1, 0).min().item<double>(), v.select(1, 1).min().item<double>(),
+                               v.select(1, 2).min().item<double>());
+      const Eigen::Vector3d hi(v.select(1, 0).max().item<double>(), v.select(1, 1).max().item<double>(),
+                               v.select(1, 2).max().item<double>());
+      const std::string stem = save_dir + "/gt_" + std::to_string(seed);
+      higs::make_dirs(save_dir);
+      higs::write_sdf_slice_png(
+          stem + "_slice.png", [&ds](const torch::Tensor& p) { return higs::synth::scene_sdf(ds.scene(), p); },
+          lo, hi, 1.0, 0.02, {}, 1.0);
+      higs::MeshRenderConfig rc;
+      const higs::PinholeCamera cam = rc.camera();
+      higs::write_image(stem + "_render.png",
+                        higs::render_mesh(gt, cam, higs::default_mesh_view(gt, cam, higs::MeshView::kOblique), rc).image);
+    }
     for (double voxel : voxels) {
       higs::TsdfFusionConfig tc;
       tc.voxel_size_m = voxel;
