@@ -8,6 +8,7 @@ void add_export_command(CLI::App& app, AppState& state);
 void add_query_command(CLI::App& app, AppState& state);
 void add_mesh_command(CLI::App& app, AppState& state);
 void add_eval_command(CLI::App& app, AppState& state);
+void add_render_command(CLI::App& app, AppState& state);
 
 void add_infer_commands(CLI::App& app, AppState& state) {
   add_synth_command(app, state);
@@ -15,6 +16,7 @@ void add_infer_commands(CLI::App& app, AppState& state) {
   add_query_command(app, state);
   add_mesh_command(app, state);
   add_eval_command(app, state);
+  add_render_command(app, state);
 }
 
 void add_train_commands(CLI::App& app, AppState& state) {}
