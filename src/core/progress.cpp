@@ -47,15 +47,17 @@ void Progress::draw(bool force) {
     std::string bar(filled, '#');
     bar.resize(width, '.');
     const double eta = frac > 0 ? elapsed * (1 - frac) / frac : 0.0;
-    std::fprintf(stderr, "\r%s [%s] %lld/%lld %.1fs eta %.1fs", label_.c_str(), bar.c_str(),
-                 static_cast<long long>(done_), static_cast<long long>(total_), elapsed, eta);
+    std::fprintf(stderr, "\r%s [%s] %lld/%lld %.1fs eta %.1fs%s%s\033[K", label_.c_str(),
+                 bar.c_str(), static_cast<long long>(done_), static_cast<long long>(total_),
+                 elapsed, eta, note_.empty() ? "" : " ", note_.c_str());
     if (done_ >= total_) std::fprintf(stderr, "\n");
     std::fflush(stderr);
   } else {
     const int decile = static_cast<int>(frac * 10);
     if (decile == last_decile_) return;
     last_decile_ = decile;
-    spdlog::info("{}: {}/{} ({:.0f}%, {:.1f}s)", label_, done_, total_, 100 * frac, elapsed);
+    spdlog::info("{}: {}/{} ({:.0f}%, {:.1f}s){}{}", label_, done_, total_, 100 * frac, elapsed,
+                 note_.empty() ? "" : " ", note_);
   }
 }
 

@@ -16,10 +16,13 @@ class Progress {
   ~Progress();
   void advance(int64_t n = 1);
   void finish();
+  // Short text shown after the bar (e.g. the current loss); kept until replaced.
+  void set_note(std::string note) { note_ = std::move(note); }
 
  private:
   void draw(bool force);
   std::string label_;
+  std::string note_;
   int64_t total_;
   int64_t done_ = 0;
   int last_decile_ = -1;

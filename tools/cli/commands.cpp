@@ -4,9 +4,14 @@ namespace higs::cli {
 
 // Defined in cmd_<name>.cpp.
 void add_synth_command(CLI::App& app, AppState& state);
+void add_map_command(CLI::App& app, AppState& state);  // map and demo
+void add_train_decoder_command(CLI::App& app, AppState& state);
 
-void add_infer_commands(CLI::App& app, AppState& state) { add_synth_command(app, state); }
+void add_infer_commands(CLI::App& app, AppState& state) {
+  add_synth_command(app, state);
+  add_map_command(app, state);
+}
 
-void add_train_commands(CLI::App& app, AppState& state) {}
+void add_train_commands(CLI::App& app, AppState& state) { add_train_decoder_command(app, state); }
 
 }  // namespace higs::cli

@@ -1,0 +1,84 @@
+// Local SDF mapping (Algorithm 1 of the paper without the learned
+// initialisation; DESIGN.md Sec. 5): from posed depth frames, build a grid
+// covering the observed points, then optimise its features with Adam through
+// the frozen, pre-trained SDF decoder for E epochs under the iSDF-style cost
+// of Sec. 4.1 (sdf_loss.h). One epoch visits every frame's rays once: frames
+// are shuffled and split into batches of frames_per_batch, and each batch
+// draws fresh rays (sdf_sampling.h) for one Adam step.
+#pragma once
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "core/config.h"
+#include "core/hierarchical_grid.h"
+#include "models/sdf_decoder.h"
+#include "models/sdf_field.h"
+#include "slam/grid_builder.h"
+#include "slam/ray_bank.h"
+#include "slam/sdf_loss.h"
+#include "slam/sdf_sampling.h"
+
+namespace higs {
+
+struct LocalMappingConfig {
+  int epochs = 20;
+  int frames_per_batch = 5;
+  // Adam step size for the grid features. The paper gives none for mapping;
+  // tuned on held-out synthetic rooms (see the README's mapping section).
+  double learning_rate = 0.02;
+  // Coarse-to-fine: for the first coarse_only_epochs epochs only level 0 is
+  // optimised (finer levels contribute zeros); 0 = all levels from the start.
+  int coarse_only_epochs = 0;
+  bool shuffle_frames = true;
+  uint64_t seed = 0;              // ray choice, sample jitter, frame order
+  double observed_voxel_m = 0.0;  // observed-grid spacing; 0 = the finest level's voxel
+  SdfSamplingConfig sampling;
+  SdfLossConfig loss;
+  GridBuilderConfig grid;
+  GridInitConfig init;
+
+  static LocalMappingConfig from_json(const Json& j, const std::string& path);
+  Json to_json() const;
+  void validate(const std::string& path) const;  // throws higs::Error
+};
+
+// Wall-clock seconds per phase of map_local.
+struct MappingTimings {
+  double setup_s = 0;     // grid spec + grid allocation
+  double sampling_s = 0;  // ray sampling
+  double forward_s = 0;   // grid query, decoder, loss
+  double backward_s = 0;  // autograd
+  double step_s = 0;      // Adam update
+  double observed_s = 0;  // observed-grid marks
+  double total_s = 0;
+  Json to_json() const;
+};
+
+struct LocalMappingResult {
+  SdfField field{nullptr};             // grid (world = submap frame) + the frozen decoder
+  HierarchicalGrid observed{nullptr};  // see slam/observed_grid.h
+  std::vector<double> epoch_loss;      // mean total cost per epoch
+  std::vector<double> epoch_near_surface, epoch_free_space;
+  int64_t steps = 0;
+  int64_t samples = 0;  // supervision samples seen over all steps
+  MappingTimings timings;
+  Json history_json() const;  // {"loss": [...], "near_surface": [...], "free_space": [...]}
+};
+
+// Cost of one batch of samples for a grid in the world frame and a decoder:
+// decoder(grid.query(points)) against the ray bounds.
+SdfLossTerms sdf_samples_loss(const HierarchicalGrid& grid, SdfDecoder& decoder,
+                              const SdfSamples& samples, const SdfLossConfig& config);
+
+// bank: the posed frames' rays (built with config.sampling's depth range).
+// The decoder is frozen here (eval(), requires_grad off on its parameters)
+// and shared by the returned field. Throws higs::Error when the bank holds
+// no valid ray or the decoder's input width does not match the grid levels.
+LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder,
+                             const LocalMappingConfig& config);
+
+// Fills a ray bank from `frames` with the depth range of `sampling`.
+RayBank make_ray_bank(const std::vector<Frame>& frames, const SdfSamplingConfig& sampling);
+
+}  // namespace higs
