@@ -10,9 +10,16 @@ foreach(lib higs_models higs_slam higs_train)
 endforeach()
 higs_target_defaults(higs_cli)
 
+# The training library is called higs_train too (src/train), so that
+# executable's target is higs_train_exe; the binary is still build/bin/higs_train.
 foreach(app higs_infer higs_train)
-  higs_add_executable(${app} ${CMAKE_CURRENT_SOURCE_DIR}/${app}.cpp)
-  target_link_libraries(${app} PRIVATE higs_cli)
+  set(target ${app})
+  if(TARGET ${app})
+    set(target ${app}_exe)
+  endif()
+  higs_add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/${app}.cpp)
+  set_target_properties(${target} PROPERTIES OUTPUT_NAME ${app})
+  target_link_libraries(${target} PRIVATE higs_cli)
 endforeach()
 
 if(HIGS_BUILD_BENCH)

@@ -7,13 +7,16 @@ namespace higs {
 
 void save_sdf_map(const std::string& path, const SdfMap& map) {
   if (!map.field) throw Error("save_sdf_map: no SDF field to save to '" + path + "'");
+  // A non-const holder: ModuleHolder::operator-> on a const holder gives a
+  // const module, and the accessors are non-const.
+  SdfField field = map.field;
   HigsMap out;
   Submap s;
-  s.T_world_submap = map.field->T_world_submap();
-  s.grids.emplace("sdf", map.field->grid());
+  s.T_world_submap = field->T_world_submap();
+  s.grids.emplace("sdf", field->grid());
   if (map.observed) s.grids.emplace("observed", map.observed);
   out.submaps.push_back(std::move(s));
-  out.decoders.push_back({"sdf", module_content_hash(*map.field->decoder())});
+  out.decoders.push_back({"sdf", module_content_hash(*field->decoder())});
   out.info = map.info;
   save_map(path, out);
 }

@@ -6,7 +6,6 @@
 #include <cmath>
 
 #include "core/error.h"
-#include "core/marching_cubes.h"
 #include "core/progress.h"
 
 namespace higs {
@@ -54,20 +53,6 @@ void SdfMapRunConfig::validate(const std::string& path) const {
   metrics.validate(p + "metrics");
 }
 
-TriangleMesh extract_observed_mesh(const SdfMap& map, double voxel_size_m) {
-  const GridSpec& spec = map.field->grid()->spec();
-  MarchingCubesConfig mc;
-  mc.voxel_size_m = voxel_size_m;
-  SdfField field = map.field;
-  const SdfFunction fn = [&map, field](const torch::Tensor& points) mutable {
-    SdfBatch b;
-    b.sdf = field->sdf_no_grad(points);
-    b.valid = observed_mask(map, points);
-    return b;
-  };
-  return extract_mesh(fn, spec.bounds_min, spec.bounds_max, mc);
-}
-
 SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const SdfMapRunConfig& c) {
   c.validate("map");
   const auto t_start = Clock::now();
@@ -96,7 +81,9 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
   out.map.observed = out.mapping.observed;
 
   t0 = Clock::now();
-  out.mesh = extract_observed_mesh(out.map, c.mesh_voxel_m);
+  ObservedMeshConfig mesh_config;
+  mesh_config.voxel_size_m = c.mesh_voxel_m;
+  out.mesh = extract_observed_mesh(out.map, mesh_config);
   breakdown["meshing"] = seconds_since(t0);
 
   Json& m = out.metrics;

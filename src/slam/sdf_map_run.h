@@ -19,6 +19,7 @@
 #include "core/mesh_metrics.h"
 #include "models/sdf_map_io.h"
 #include "slam/local_mapper.h"
+#include "slam/observed_mesh.h"
 
 namespace higs {
 
@@ -49,8 +50,5 @@ struct SdfMapRunResult {
 // Runs load + map + mesh + evaluation (when the dataset has a GT mesh).
 SdfMapRunResult run_sdf_mapping(const Dataset& dataset, SdfDecoder decoder,
                                 const SdfMapRunConfig& config);
-
-// Marching cubes over the field, limited to observed cells.
-TriangleMesh extract_observed_mesh(const SdfMap& map, double voxel_size_m);
 
 }  // namespace higs

@@ -9,7 +9,8 @@
 // (tests, benchmarks, the demo) uses seeds 0..99, so no evaluated room is
 // ever seen in training. The paper trains on 6 Replica scenes x 128 views for
 // 1200 epochs on a GPU; the defaults here are sized for a 2-core CPU (about
-// half an hour): 24 rooms x 16 views at 160x120, 150 epochs.
+// half an hour with other work on the machine): 24 rooms x 12 views at
+// 160x120, 80 epochs, fine level from epoch 16.
 #pragma once
 #include <torch/torch.h>
 
@@ -31,12 +32,12 @@ struct DecoderTrainingConfig {
   std::vector<uint64_t> train_seeds;  // empty = first_seed .. first_seed + num_scenes - 1
   uint64_t first_seed = 1000;
   int num_scenes = 24;
-  int64_t frames_per_scene = 16;
+  int64_t frames_per_scene = 12;
   int width = 160;   // rendered image size (the camera keeps its field of view)
   int height = 120;
-  int epochs = 150;
-  int coarse_only_epochs = 25;  // App. B.1: fine levels on after 200 of 1200 epochs
-  int frames_per_batch = 8;
+  int epochs = 80;
+  int coarse_only_epochs = 15;  // App. B.1: fine levels on after 200 of 1200 epochs
+  int frames_per_batch = 6;
   double decoder_learning_rate = 1e-3;  // App. B.1
   double feature_learning_rate = 0.02;  // the mapping step size, so features live at mapping scale
   int checkpoint_every = 10;            // epochs; 0 = only at the end
