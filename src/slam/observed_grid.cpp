@@ -10,7 +10,8 @@ ObservedGridBuilder::ObservedGridBuilder(const GridSpec& map_spec, double voxel_
   spec_.bounds_max = map_spec.bounds_max;
   spec_.levels = {LevelSpec{voxel_size_m, 1, false}};
   spec_.validate("observed grid");
-  marks_ = torch::zeros({spec_.num_vertices(0)}, torch::kUInt8);
+  const auto r = spec_.resolution(0);
+  cells_ = torch::zeros({(r[0] - 1) * (r[1] - 1) * (r[2] - 1)}, torch::kUInt8);
 }
 
 void ObservedGridBuilder::add(const torch::Tensor& points) {
@@ -27,26 +28,29 @@ void ObservedGridBuilder::add(const torch::Tensor& points) {
   const auto inside = (cell >= 0).all(1).logical_and((cell <= last).all(1));
   auto c = cell.index_select(0, inside.nonzero().squeeze(1)).to(torch::kInt64);
   if (c.size(0) == 0) return;
-  const int64_t YZ = res[1] * res[2], Z = res[2];
-  const auto base = c.select(1, 0) * YZ + c.select(1, 1) * Z + c.select(1, 2);
-  // Cells visited many times collapse before the 8-corner scatter.
-  const auto cells = std::get<0>(at::_unique(base, /*sorted=*/false));
-  for (int dx = 0; dx < 2; ++dx) {
-    for (int dy = 0; dy < 2; ++dy) {
-      for (int dz = 0; dz < 2; ++dz) marks_.index_fill_(0, cells + (dx * YZ + dy * Z + dz), 1);
-    }
-  }
+  const int64_t cy = res[1] - 1, cz = res[2] - 1;
+  cells_.index_fill_(0, c.select(1, 0) * (cy * cz) + c.select(1, 1) * cz + c.select(1, 2), 1);
 }
 
+namespace {
+// Vertex marks [X,Y,Z] float32 from visited cells: a vertex is 1 when one of
+// the (up to 8) cells that share it was visited, i.e. every visited cell has
+// all 8 corners marked.
+torch::Tensor vertex_marks(const torch::Tensor& cells, const std::array<int64_t, 3>& r) {
+  const auto c = cells.to(torch::kFloat32).reshape({1, 1, r[0] - 1, r[1] - 1, r[2] - 1});
+  return torch::max_pool3d(c, {2, 2, 2}, {1, 1, 1}, {1, 1, 1}).reshape({r[0], r[1], r[2]});
+}
+}  // namespace
+
 double ObservedGridBuilder::fraction_observed() const {
-  return marks_.to(torch::kFloat64).mean().item<double>();
+  return vertex_marks(cells_, spec_.resolution(0)).to(torch::kFloat64).mean().item<double>();
 }
 
 HierarchicalGrid ObservedGridBuilder::build() const {
   GridInitConfig init;
   init.type = "zeros";
   HierarchicalGrid grid(spec_, init);
-  grid->set_level(0, marks_.to(torch::kFloat32).unsqueeze(1));
+  grid->set_level(0, vertex_marks(cells_, spec_.resolution(0)).reshape({-1, 1}));
   grid->set_level_frozen(0, true);
   return grid;
 }

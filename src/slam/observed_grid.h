@@ -29,7 +29,10 @@ class ObservedGridBuilder {
 
  private:
   GridSpec spec_;
-  torch::Tensor marks_;  // [X*Y*Z] uint8
+  // Visited cells [(X-1)*(Y-1)*(Z-1)] uint8; vertices are derived in build()
+  // (a vertex is marked when any cell around it was visited), so add() is
+  // one scatter per batch.
+  torch::Tensor cells_;
 };
 
 }  // namespace higs
