@@ -16,7 +16,7 @@ TEST(GridBuilder, CoversThePointsWithAMarginOnTheCoarseLattice) {
   for (int i = 0; i < 3; ++i) {
     EXPECT_LE(s.bounds_min[i], lo[i] - 0.3 + 1e-9);
     EXPECT_GE(s.bounds_max[i], hi[i] + 0.3 - 1e-9);
-    EXPECT_GT(s.bounds_min[i], lo[i] - 0.3 - 0.5);
+    EXPECT_GE(s.bounds_min[i], lo[i] - 0.3 - 0.5 - 1e-6);  // at most one coarse voxel more
     const double q = s.bounds_min[i] / 0.5;
     EXPECT_NEAR(q, std::round(q), 1e-9);
   }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "core/dataset_synth.h"
+#include "models/sdf_map_io.h"
 #include "slam/local_mapper.h"
 #include "slam/observed_grid.h"
 #include "slam/test_decoders.h"
@@ -30,7 +31,7 @@ TEST(LocalMapper, ReducesTheLossAndGetsTheSignRight) {
   c.frames_per_batch = 2;
   c.learning_rate = 0.05;
   const RayBank bank = tiny_room_bank(c.sampling);
-  const LocalMappingResult r = map_local(bank, test::sum_decoder(), c);
+  LocalMappingResult r = map_local(bank, test::sum_decoder(), c);
   ASSERT_EQ(r.epoch_loss.size(), 15u);
   EXPECT_EQ(r.steps, 15 * 4);
   EXPECT_LT(r.epoch_loss.back(), 0.5 * r.epoch_loss.front());
@@ -72,7 +73,7 @@ TEST(LocalMapper, CoarseToFineKeepsTheFineLevelUntouchedAtFirst) {
   c.frames_per_batch = 4;
   c.init.type = "zeros";
   const RayBank bank = tiny_room_bank(c.sampling);
-  const LocalMappingResult r = map_local(bank, test::sum_decoder(), c);
+  LocalMappingResult r = map_local(bank, test::sum_decoder(), c);
   EXPECT_EQ(r.field->grid()->level_features(1).abs().max().item<double>(), 0.0);
   EXPECT_GT(r.field->grid()->level_features(0).abs().max().item<double>(), 0.0);
 }
