@@ -25,8 +25,8 @@ struct LocalMappingConfig {
   int epochs = 20;
   int frames_per_batch = 5;
   // Adam step size for the grid features. The paper gives none for mapping;
-  // tuned on held-out synthetic rooms (see the README's mapping section).
-  double learning_rate = 0.02;
+  // tuned on held-out synthetic rooms 0..4: 0.01 beats 0.02 and 0.05 (README).
+  double learning_rate = 0.01;
   // Coarse-to-fine: for the first coarse_only_epochs epochs only level 0 is
   // optimised (finer levels contribute zeros); 0 = all levels from the start.
   int coarse_only_epochs = 0;

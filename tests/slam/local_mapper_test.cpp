@@ -31,7 +31,7 @@ TEST(LocalMapper, ReducesTheLossAndGetsTheSignRight) {
   c.frames_per_batch = 2;
   c.learning_rate = 0.05;
   const RayBank bank = tiny_room_bank(c.sampling);
-  LocalMappingResult r = map_local(bank, test::sum_decoder(), c);
+  LocalMappingResult r = map_local(bank, test::mean_decoder(), c);
   ASSERT_EQ(r.epoch_loss.size(), 15u);
   EXPECT_EQ(r.steps, 15 * 4);
   EXPECT_LT(r.epoch_loss.back(), 0.5 * r.epoch_loss.front());
@@ -73,7 +73,7 @@ TEST(LocalMapper, CoarseToFineKeepsTheFineLevelUntouchedAtFirst) {
   c.frames_per_batch = 4;
   c.init.type = "zeros";
   const RayBank bank = tiny_room_bank(c.sampling);
-  LocalMappingResult r = map_local(bank, test::sum_decoder(), c);
+  LocalMappingResult r = map_local(bank, test::mean_decoder(), c);
   EXPECT_EQ(r.field->grid()->level_features(1).abs().max().item<double>(), 0.0);
   EXPECT_GT(r.field->grid()->level_features(0).abs().max().item<double>(), 0.0);
 }
@@ -85,7 +85,7 @@ TEST(LocalMapper, RejectsFramesWithoutDepth) {
   f.camera = PinholeCamera::from_fov(8, 6, 60);
   f.depth = torch::zeros({6, 8});
   bank.add_frame(f);
-  EXPECT_THROW(map_local(bank, test::sum_decoder(), c), Error);
+  EXPECT_THROW(map_local(bank, test::mean_decoder(), c), Error);
 }
 
 TEST(ObservedGrid, MarksTheCellsOfAddedPoints) {
@@ -93,7 +93,7 @@ TEST(ObservedGrid, MarksTheCellsOfAddedPoints) {
   ObservedGridBuilder b(spec, 0.1);
   b.add(torch::tensor({{0.55f, 0.55f, 0.55f}, {5.0f, 5.0f, 5.0f}}));
   SdfMap map;
-  map.field = SdfField(HierarchicalGrid(spec), test::sum_decoder());
+  map.field = SdfField(HierarchicalGrid(spec), test::mean_decoder());
   map.observed = b.build();
   const auto m = observed_mask(map, torch::tensor({{0.52f, 0.58f, 0.51f}, {1.5f, 1.5f, 1.5f}}));
   EXPECT_TRUE(m[0].item<bool>());

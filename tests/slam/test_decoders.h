@@ -6,11 +6,13 @@
 
 namespace higs::test {
 
-// An SdfDecoder whose output is the sum of its input features:
-// relu(f) - relu(-f) = f per feature, summed by the output layer. With it the
-// field is a plain trilinear scalar grid (the sum over levels), which any
-// mapping must be able to fit.
-inline SdfDecoder sum_decoder(int input_dim = 8) {
+// An SdfDecoder whose output is the mean of its input features:
+// relu(f + 10) - relu(10 - f) = 2 f per feature for |f| < 10, averaged (and
+// halved) by the output layer. The offset keeps both units active at f = 0,
+// so zero-initialised features still get gradients. With it the field is a
+// plain trilinear scalar grid (the mean over levels), which any mapping must
+// be able to fit.
+inline SdfDecoder mean_decoder(int input_dim = 8) {
   SdfDecoderConfig c;
   c.input_dim = input_dim;
   c.hidden_dim = 2 * input_dim;
@@ -20,8 +22,9 @@ inline SdfDecoder sum_decoder(int input_dim = 8) {
   auto& l1 = d->layers()[1];
   auto eye = torch::eye(input_dim);
   l0->weight.copy_(torch::cat({eye, -eye}, 0));
-  l0->bias.zero_();
-  l1->weight.copy_(torch::cat({torch::ones({1, input_dim}), -torch::ones({1, input_dim})}, 1));
+  l0->bias.fill_(10.0);
+  l1->weight.copy_(torch::cat({torch::ones({1, input_dim}), -torch::ones({1, input_dim})}, 1) *
+                   (0.5 / input_dim));
   l1->bias.zero_();
   return d;
 }
