@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "cli/weights_path.h"
+#include "cli/weights.h"
 #include "core/config.h"
 #include "core/ply_io.h"
 #include "models/sdf_decoder.h"
@@ -88,9 +88,9 @@ TEST(WeightsPath, FindsFilesThroughTheEnvironment) {
   const std::string dir = test::temp_dir("weights_path");
   tiny_decoder(dir);
   ::setenv("HIGS_WEIGHTS_DIR", dir.c_str(), 1);
-  EXPECT_EQ(std::filesystem::path(cli::find_weights("decoder.pt")).filename(), "decoder.pt");
+  EXPECT_EQ(std::filesystem::path(cli::default_weights_path("decoder.pt")).filename(), "decoder.pt");
   try {
-    cli::find_weights("no_such_weights.pt");
+    cli::default_weights_path("no_such_weights.pt");
     FAIL() << "expected an error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("HIGS_WEIGHTS_DIR"), std::string::npos);

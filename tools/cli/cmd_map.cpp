@@ -8,7 +8,7 @@
 #include <memory>
 
 #include "cli/app.h"
-#include "cli/weights_path.h"
+#include "cli/weights.h"
 #include "core/dataset_open.h"
 #include "core/dataset_synth.h"
 #include "core/error.h"
@@ -54,7 +54,7 @@ Json run_map(const AppState& state, const MapOptions& o) {
   SdfMapRunConfig config = SdfMapRunConfig::from_json(doc.value("map", Json::object()), "map");
   if (o.epochs >= 0) config.mapping.epochs = o.epochs;  // flags win over the config
   config.validate("map");
-  const std::string decoder_path = o.decoder.empty() ? find_weights("sdf_decoder.pt") : o.decoder;
+  const std::string decoder_path = o.decoder.empty() ? default_weights_path("sdf_decoder.pt") : o.decoder;
   SdfDecoder decoder = load_sdf_decoder(decoder_path);
 
   Json synth_config;
