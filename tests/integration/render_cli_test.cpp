@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/ply_io.h"
+#include "mesh_fixtures.h"
 #include "test_util.h"
 
 namespace higs {
@@ -15,15 +16,7 @@ using test::bin;
 using test::run_command;
 
 std::string write_cube(const std::string& dir) {
-  TriangleMesh m;
-  m.vertices = torch::tensor({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0,  //
-                              0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1},
-                             torch::kFloat32)
-                   .view({8, 3});
-  m.faces = torch::tensor({0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4,
-                           1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7},
-                          torch::kInt64)
-                .view({12, 3});
+  const TriangleMesh m = test::unit_cube();
   const std::string path = dir + "/cube.ply";
   write_ply(path, m);
   return path;
