@@ -5,6 +5,7 @@
 #include "core/dataset_util.h"
 #include "core/error.h"
 #include "core/image_io.h"
+#include "core/ply_io.h"
 
 namespace higs {
 namespace fs = std::filesystem;
@@ -81,6 +82,20 @@ ReplicaDataset::ReplicaDataset(const std::string& path, ReplicaOptions options)
     entries_.push_back(std::move(e));
   }
   finish_index(results, true);
+
+  std::string mesh = options.mesh_file;
+  if (mesh.empty()) {
+    const fs::path dir(scene);
+    const std::string name = dir.filename().string();
+    for (const auto& cand : {dir / (name + "_mesh.ply"), dir.parent_path() / (name + "_mesh.ply"),
+                             dir.parent_path() / (name + ".ply")}) {
+      if (fs::exists(cand)) {
+        mesh = cand.string();
+        break;
+      }
+    }
+  }
+  if (!mesh.empty() && mesh != "none") gt_.mesh = read_ply(mesh);
 }
 
 }  // namespace higs

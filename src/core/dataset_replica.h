@@ -7,6 +7,8 @@
 //   cam_params.json                   {"camera": {"w","h","fx","fy","cx","cy","scale"}}
 //                                     in <scene> or its parent (NICE-SLAM puts it
 //                                     beside the scene folders)
+//   <scene>_mesh.ply or <scene>.ply   optional ground-truth mesh, in <scene>
+//                                     or its parent (the benchmark's GT)
 // `path` may be the scene folder or its parent when that holds exactly one
 // scene. Frames are the depth images present (traj.txt may list more poses);
 // timestamps are the frame number / 30.
@@ -18,6 +20,7 @@ namespace higs {
 struct ReplicaOptions {
   double depth_scale = 0.0;   // 0 = cam_params.json "scale", else 6553.5
   std::string cam_params_file;  // "" = search <scene> and its parent
+  std::string mesh_file;        // "" = search <scene> and its parent; "none" = no GT mesh
 };
 
 class ReplicaDataset : public RgbdFileDataset {

@@ -2,9 +2,7 @@
 // initialisation; DESIGN.md Sec. 5): from posed depth frames, build a grid
 // covering the observed points, then optimise its features with Adam through
 // the frozen, pre-trained SDF decoder for E epochs under the iSDF-style cost
-// of Sec. 4.1 (sdf_loss.h). One epoch visits every frame's rays once: frames
-// are shuffled and split into batches of frames_per_batch, and each batch
-// draws fresh rays (sdf_sampling.h) for one Adam step.
+// of Sec. 4.1 (sdf_loss.h), with the epoch loop of sdf_fit.h.
 #pragma once
 #include <torch/torch.h>
 
@@ -16,25 +14,21 @@
 #include "models/sdf_field.h"
 #include "slam/grid_builder.h"
 #include "slam/ray_bank.h"
+#include "slam/sdf_fit.h"
 #include "slam/sdf_loss.h"
 #include "slam/sdf_sampling.h"
 
 namespace higs {
 
-struct LocalMappingConfig {
-  int epochs = 20;
-  int frames_per_batch = 5;
+// The schedule (epochs, batches, sampling, costs; sdf_fit.h) plus the grid.
+struct LocalMappingConfig : SdfFitSchedule {
   // Adam step size for the grid features. The paper gives none for mapping;
   // tuned on held-out synthetic rooms 0..4: 0.01 beats 0.02 and 0.05 (README).
   double learning_rate = 0.01;
   // Coarse-to-fine: for the first coarse_only_epochs epochs only level 0 is
   // optimised (finer levels contribute zeros); 0 = all levels from the start.
   int coarse_only_epochs = 0;
-  bool shuffle_frames = true;
-  uint64_t seed = 0;              // ray choice, sample jitter, frame order
   double observed_voxel_m = 0.0;  // observed-grid spacing; 0 = the finest level's voxel
-  SdfSamplingConfig sampling;
-  SdfLossConfig loss;
   GridBuilderConfig grid;
   GridInitConfig init;
 
@@ -43,27 +37,10 @@ struct LocalMappingConfig {
   void validate(const std::string& path) const;  // throws higs::Error
 };
 
-// Wall-clock seconds per phase of map_local.
-struct MappingTimings {
-  double setup_s = 0;     // grid spec + grid allocation
-  double sampling_s = 0;  // ray sampling
-  double forward_s = 0;   // grid query, decoder, loss
-  double backward_s = 0;  // autograd
-  double step_s = 0;      // Adam update
-  double observed_s = 0;  // observed-grid marks
-  double total_s = 0;
-  Json to_json() const;
-};
-
-struct LocalMappingResult {
+struct LocalMappingResult : SdfFitHistory {
   SdfField field{nullptr};             // grid (world = submap frame) + the frozen decoder
   HierarchicalGrid observed{nullptr};  // see slam/observed_grid.h
-  std::vector<double> epoch_loss;      // mean total cost per epoch
-  std::vector<double> epoch_near_surface, epoch_free_space;
-  int64_t steps = 0;
-  int64_t samples = 0;  // supervision samples seen over all steps
   MappingTimings timings;
-  Json history_json() const;  // {"loss": [...], "near_surface": [...], "free_space": [...]}
 };
 
 // Cost of one batch of samples for a grid in the world frame and a decoder:

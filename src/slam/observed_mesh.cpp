@@ -18,25 +18,30 @@ torch::Tensor lattice_points(const Eigen::Vector3d& origin, double v, const std:
 }  // namespace
 
 TriangleMesh extract_observed_mesh(const SdfMap& map, const ObservedMeshConfig& config) {
-  torch::NoGradGuard no_grad;
   SdfField field = map.field;  // non-const holder for the non-const accessors
-  const GridSpec spec = field->grid()->spec();
+  return extract_observed_mesh([field](const torch::Tensor& p) mutable { return field->sdf_no_grad(p); },
+                               field->grid()->spec(), map.observed, config);
+}
+
+TriangleMesh extract_observed_mesh(const SdfQuery& sdf_fn, const GridSpec& spec,
+                                   const HierarchicalGrid& observed, const ObservedMeshConfig& config) {
+  torch::NoGradGuard no_grad;
   GridSpec coarse;
   coarse.bounds_min = spec.bounds_min;
   coarse.bounds_max = spec.bounds_max;
-  coarse.levels = {map.observed ? map.observed->spec().levels[0] : LevelSpec{spec.levels.back().voxel_size_m, 1, false}};
+  coarse.levels = {observed ? observed->spec().levels[0] : LevelSpec{spec.levels.back().voxel_size_m, 1, false}};
   const double v = coarse.levels[0].voxel_size_m;
   const auto r = coarse.resolution(0);
   const double band = config.band_m > 0 ? config.band_m : 2.0 * v;
 
   // Coarse decode, then per-cell flags [X-1,Y-1,Z-1] via 2x2x2 pooling.
-  const auto sdf = field->sdf_no_grad(lattice_points(coarse.bounds_min, v, r)).reshape({1, 1, r[0], r[1], r[2]});
+  const auto sdf = sdf_fn(lattice_points(coarse.bounds_min, v, r)).reshape({1, 1, r[0], r[1], r[2]});
   const auto near = (sdf.abs() < band).to(torch::kFloat32);
   auto cell_near = torch::max_pool3d(near, {2, 2, 2}, {1, 1, 1});
   cell_near = torch::max_pool3d(cell_near, {3, 3, 3}, {1, 1, 1}, {1, 1, 1});  // one-cell dilation
   torch::Tensor cell_obs = torch::ones_like(cell_near);
-  if (map.observed) {
-    const auto obs = map.observed->level_features(0).detach().reshape({1, 1, r[0], r[1], r[2]});
+  if (observed) {
+    const auto obs = observed->level_features(0).detach().reshape({1, 1, r[0], r[1], r[2]});
     cell_obs = -torch::max_pool3d(-(obs > 0.5).to(torch::kFloat32), {2, 2, 2}, {1, 1, 1});
   }
   const auto candidate = (cell_near > 0.5).logical_and(cell_obs > 0.5).reshape({-1}).contiguous();
@@ -54,7 +59,7 @@ TriangleMesh extract_observed_mesh(const SdfMap& map, const ObservedMeshConfig& 
     SdfBatch b;
     b.sdf = torch::ones({points.size(0)}, torch::kFloat32);
     const auto sel = valid.nonzero().squeeze(1);
-    if (sel.size(0) > 0) b.sdf.index_put_({sel}, field->sdf_no_grad(points.index_select(0, sel)));
+    if (sel.size(0) > 0) b.sdf.index_put_({sel}, sdf_fn(points.index_select(0, sel)));
     b.valid = valid;
     return b;
   };

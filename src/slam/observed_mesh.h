@@ -6,6 +6,10 @@
 // lattice. Everything else is invalid, so it yields no triangles: it is
 // either unobserved or too far from the surface to hold one.
 #pragma once
+#include <functional>
+
+#include "core/grid_spec.h"
+#include "core/hierarchical_grid.h"
 #include "core/mesh.h"
 #include "models/sdf_map_io.h"
 
@@ -18,6 +22,16 @@ struct ObservedMeshConfig {
   double band_m = 0.0;
 };
 
+// The map's field over its grid bounds, coarse lattice = the observed grid's.
 TriangleMesh extract_observed_mesh(const SdfMap& map, const ObservedMeshConfig& config);
+
+// points: [N,3] float32 -> SDF [N] float32, evaluated without autograd.
+using SdfQuery = std::function<torch::Tensor(const torch::Tensor& points)>;
+
+// Any field (e.g. the MLP baseline) over the box of `spec`: the coarse lattice
+// is `observed`'s level 0 when given (every cell counts as observed when it
+// is null), else spec's finest level.
+TriangleMesh extract_observed_mesh(const SdfQuery& sdf, const GridSpec& spec,
+                                   const HierarchicalGrid& observed, const ObservedMeshConfig& config);
 
 }  // namespace higs

@@ -86,6 +86,13 @@ TEST(Replica, RealOffice0) {
   EXPECT_LT(test::pose_diff(f3.T_world_sensor, matrix_from_row(rows[3], "traj", 4)), 1e-6);
   // Noise-free renders: depth, K and poses agree to a few millimetres.
   EXPECT_GT(test::reprojection_agreement(f0, f3, 0.02), 0.9);
+  // office0_mesh.ply beside the scene folder is the ground-truth mesh.
+  ASSERT_NE(ds.ground_truth(), nullptr);
+  ASSERT_TRUE(ds.ground_truth()->mesh.has_value());
+  EXPECT_EQ(ds.ground_truth()->mesh->num_faces(), 50000);
+  ReplicaOptions no_mesh;
+  no_mesh.mesh_file = "none";
+  EXPECT_FALSE(ReplicaDataset(dir, no_mesh).ground_truth()->mesh.has_value());
 }
 
 }  // namespace

@@ -25,7 +25,8 @@ std::string tiny_decoder(const std::string& dir) {
 
 const char* kTiny =
     " --set synth.render.width=48 --set synth.render.height=32"
-    " --set map.mapping.frames_per_batch=3 --set map.metrics.num_samples=20000"
+    " --set map.mapping.frames_per_batch=3 --set map.mapping.min_rays_per_epoch=0"
+    " --set map.metrics.num_samples=20000"
     " --set map.mesh_voxel_m=0.05";
 
 TEST(MapCli, WritesMapMeshAndMetrics) {

@@ -30,6 +30,7 @@ TEST(LocalMapper, ReducesTheLossAndGetsTheSignRight) {
   c.epochs = 15;
   c.frames_per_batch = 2;
   c.learning_rate = 0.05;
+  c.min_rays_per_epoch = 0;  // one pass over the 8 frames per epoch
   const RayBank bank = tiny_room_bank(c.sampling);
   LocalMappingResult r = map_local(bank, test::mean_decoder(), c);
   ASSERT_EQ(r.epoch_loss.size(), 15u);
@@ -71,6 +72,7 @@ TEST(LocalMapper, CoarseToFineKeepsTheFineLevelUntouchedAtFirst) {
   c.epochs = 2;
   c.coarse_only_epochs = 2;
   c.frames_per_batch = 4;
+  c.min_rays_per_epoch = 0;
   c.init.type = "zeros";
   const RayBank bank = tiny_room_bank(c.sampling);
   LocalMappingResult r = map_local(bank, test::mean_decoder(), c);

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "core/runtime.h"
 #include "core/marching_cubes.h"
 #include "core/mesh_metrics.h"
 
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "torch threads (0 = default)");
   app.add_option("--json", json_file, "write results as JSON");
   CLI11_PARSE(app, argc, argv);
+  higs::configure_allocator();
   if (threads > 0) torch::set_num_threads(threads);
   torch::NoGradGuard no_grad;
 

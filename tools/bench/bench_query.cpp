@@ -24,6 +24,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include "core/runtime.h"
 #include "core/config.h"
 #include "core/grid_query.h"
 #include "core/grid_query_reference.h"
@@ -185,6 +186,7 @@ int main(int argc, char** argv) {
   app.add_option("--child", child, "internal: measure peak memory of one variant")->group("");
   CLI11_PARSE(app, argc, argv);
   try {
+    higs::configure_allocator();
     torch::set_num_threads(threads);
     if (!child.empty()) return run_child(child, n_points);
 

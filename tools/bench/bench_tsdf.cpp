@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/runtime.h"
 #include "core/dataset_synth.h"
 #include "core/eigen_bridge.h"
 #include "core/file_util.h"
@@ -105,6 +106,7 @@ int main(int argc, char** argv) {
   app.add_option("--json", json_file, "write results as JSON");
   app.add_option("--save", save_dir, "write each fused mesh (PLY), its render and a TSDF slice here");
   CLI11_PARSE(app, argc, argv);
+  higs::configure_allocator();
   if (threads > 0) torch::set_num_threads(threads);
   torch::NoGradGuard no_grad;
 

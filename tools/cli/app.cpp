@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/runtime.h"
 #include "core/version.h"
 
 namespace higs::cli {
@@ -27,8 +28,8 @@ void add_common_options(CLI::App& app, CommonOptions& opts) {
 }
 
 void apply_runtime(const CommonOptions& opts) {
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  torch::set_num_threads(opts.threads > 0 ? opts.threads : cores);
+  configure_allocator();
+  configure_threads(opts.threads);
   spdlog::set_level(opts.quiet ? spdlog::level::warn : spdlog::level::info);
   spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
   set_progress_enabled(!opts.quiet);

@@ -1,0 +1,324 @@
+// SDF mapping against its baselines on the same frames in the same run:
+// HIGS (grid features through the pre-trained decoder, 20 epochs), the
+// iSDF-style MLP (positional encoding, 4x256 Softplus, no pre-training, 100
+// epochs, the same rays, samples and costs) and classical TSDF fusion at
+// 0.1 m and 0.02 m voxels, on held-out synthetic rooms (100 noisy frames,
+// ground-truth poses) and on Replica office0 when ../shared/data is present.
+// Per scene and method: mapping time, Chamfer-L1, F-score@5cm and map memory,
+// all evaluated inside the observed region (core/mesh_metrics.h). Results
+// are written to the JSON file after every row, so an interrupted run keeps
+// what it measured.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <algorithm>
+#include <thread>
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include "cli/weights.h"
+#include "core/runtime.h"
+#include "core/dataset_replica.h"
+#include "core/dataset_synth.h"
+#include "core/file_util.h"
+#include "core/image_write.h"
+#include "core/mesh_metrics.h"
+#include "core/mesh_render.h"
+#include "core/ply_io.h"
+#include "core/sdf_slice.h"
+#include "models/sdf_decoder.h"
+#include "slam/local_mapper.h"
+#include "slam/mlp_mapper.h"
+#include "slam/observed_mesh.h"
+#include "slam/tsdf_fusion.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct Scene {
+  std::string name;
+  bool synthetic = true;
+  std::unique_ptr<higs::Dataset> dataset;
+};
+
+struct Options {
+  std::vector<uint64_t> seeds{0, 1, 2, 3, 4};
+  int64_t frames = 100;
+  int width = 320, height = 240, threads = 0;
+  std::string replica = "auto", decoder, json_file, save_dir;
+  std::vector<std::string> methods{"higs", "mlp", "tsdf"};
+  int higs_epochs = 20, mlp_epochs = 100;
+  std::vector<double> tsdf_voxels{0.1, 0.02};
+  double mesh_voxel_m = 0.02;
+};
+
+// One measured (scene, method) pair.
+struct Row {
+  std::string scene, method;
+  bool synthetic = true;
+  double map_s = 0, mesh_s = 0, memory_bytes = 0;
+  higs::ReconstructionMetrics metrics;
+  higs::Json extra;
+  higs::Json to_json() const {
+    return {{"scene", scene},   {"method", method},  {"synthetic", synthetic},
+            {"map_s", map_s},   {"mesh_s", mesh_s},  {"memory_bytes", memory_bytes},
+            {"metrics", metrics.to_json()}, {"extra", extra}};
+  }
+};
+
+std::vector<Scene> open_scenes(const Options& o) {
+  std::vector<Scene> scenes;
+  for (uint64_t seed : o.seeds) {
+    higs::SynthDatasetConfig sc;
+    sc.seed = seed;
+    sc.frames = o.frames;
+    sc.features = false;
+    sc.utterances = false;
+    sc.render.width = o.width;
+    sc.render.height = o.height;
+    scenes.push_back({"synth:" + std::to_string(seed), true, std::make_unique<higs::SynthDataset>(sc)});
+  }
+  std::string replica = o.replica;
+  if (replica == "auto") {
+    const char* data = std::getenv("HIGS_DATA_DIR");
+    const std::string root = data && *data ? data : "../shared/data";
+    replica = root + "/replica-office0";
+    if (!std::filesystem::exists(replica)) {
+      std::printf("(replica-office0 not found under '%s': synthetic rooms only)\n", root.c_str());
+      replica = "none";
+    }
+  }
+  if (replica != "none") scenes.push_back({"replica-office0", false, std::make_unique<higs::ReplicaDataset>(replica)});
+  return scenes;
+}
+
+void save_outputs(const Options& o, const Row& r, const higs::TriangleMesh& mesh,
+                  const higs::SdfQuery& sdf, const higs::GridSpec& box) {
+  if (o.save_dir.empty()) return;
+  std::string stem = r.scene + "_" + r.method;
+  for (char& ch : stem) ch = (ch == ':' || ch == '.') ? '_' : ch;
+  const std::string base = o.save_dir + "/" + stem;
+  higs::make_dirs(o.save_dir);
+  higs::write_ply(base + ".ply", mesh);
+  higs::MeshRenderConfig rc;
+  const higs::PinholeCamera cam = rc.camera();
+  if (mesh.num_faces() > 0) {
+    higs::write_image(base + "_render.png",
+                      higs::render_mesh(mesh, cam, higs::default_mesh_view(mesh, cam, higs::MeshView::kOblique), rc).image);
+  }
+  if (sdf) {
+    const double z = box.bounds_min.z() + 0.4 * (box.bounds_max.z() - box.bounds_min.z());
+    higs::write_sdf_slice_png(base + "_slice.png", sdf, box.bounds_min, box.bounds_max, z, 0.02);
+  }
+}
+
+void print_row(const Row& r) {
+  std::printf("%-16s %-10s %9.2f %8.2f %9.2f %8.1f %10.3f\n", r.scene.c_str(), r.method.c_str(),
+              r.map_s, r.mesh_s, 100 * r.metrics.chamfer_l1_m, 100 * r.metrics.fscore,
+              r.memory_bytes / 1e6);
+  std::fflush(stdout);
+}
+
+bool wants(const Options& o, const std::string& m) {
+  return std::find(o.methods.begin(), o.methods.end(), m) != o.methods.end();
+}
+
+// Means per method over the synthetic rooms and the targets: HIGS F-score >=
+// 85 %, Chamfer <= 3 cm, >= 20x faster than the MLP at equal or better
+// Chamfer (over the rooms both ran), map <= 1/10 of the 2 cm TSDF (per room).
+higs::Json summarise(const std::vector<Row>& rows) {
+  std::map<std::string, std::vector<const Row*>> by_method;
+  std::map<std::string, std::map<std::string, const Row*>> by_scene;
+  for (const auto& r : rows) {
+    if (!r.synthetic) continue;
+    by_method[r.method].push_back(&r);
+    by_scene[r.scene][r.method] = &r;
+  }
+  higs::Json s = {{"means", higs::Json::object()}};
+  std::printf("\nmean over synthetic rooms\n%-10s %6s %9s %9s %8s %10s\n", "method", "rooms", "map_s",
+              "chamf_cm", "F@5cm%", "memory_MB");
+  for (const auto& [method, list] : by_method) {
+    double t = 0, c = 0, f = 0, m = 0;
+    for (const Row* r : list) {
+      t += r->map_s, c += r->metrics.chamfer_l1_m, f += r->metrics.fscore, m += r->memory_bytes;
+    }
+    const double n = double(list.size());
+    std::printf("%-10s %6zu %9.2f %9.2f %8.1f %10.3f\n", method.c_str(), list.size(), t / n,
+                100 * c / n, 100 * f / n, m / n / 1e6);
+    s["means"][method] = {{"rooms", list.size()}, {"map_s", t / n}, {"chamfer_l1_m", c / n},
+                          {"fscore", f / n},      {"memory_bytes", m / n}};
+  }
+  // Paired ratios over the rooms where both methods ran.
+  double t_higs = 0, t_mlp = 0, c_higs = 0, c_mlp = 0, worst_memory = 0;
+  int paired = 0, memory_pairs = 0;
+  for (const auto& [scene, m] : by_scene) {
+    if (m.count("higs") && m.count("mlp")) {
+      ++paired;
+      t_higs += m.at("higs")->map_s, t_mlp += m.at("mlp")->map_s;
+      c_higs += m.at("higs")->metrics.chamfer_l1_m, c_mlp += m.at("mlp")->metrics.chamfer_l1_m;
+    }
+    if (m.count("higs") && m.count("tsdf_2cm")) {
+      ++memory_pairs;
+      worst_memory = std::max(worst_memory, m.at("higs")->memory_bytes / m.at("tsdf_2cm")->memory_bytes);
+    }
+  }
+  std::printf("\ntargets (synthetic rooms)\n");
+  if (s["means"].contains("higs")) {
+    const auto& h = s["means"]["higs"];
+    const double f = h["fscore"].get<double>(), c = h["chamfer_l1_m"].get<double>();
+    std::printf("  HIGS F-score %.1f %% (>= 85): %s\n", 100 * f, f >= 0.85 ? "met" : "MISSED");
+    std::printf("  HIGS Chamfer %.2f cm (<= 3): %s\n", 100 * c, c <= 0.03 ? "met" : "MISSED");
+    s["targets"]["fscore_met"] = f >= 0.85;
+    s["targets"]["chamfer_met"] = c <= 0.03;
+  }
+  if (paired > 0) {
+    const double speedup = t_mlp / t_higs;
+    const bool ok = speedup >= 20 && c_higs <= c_mlp;
+    std::printf("  HIGS vs MLP over %d rooms: %.1fx faster, Chamfer %.2f vs %.2f cm (>= 20x, <=): %s\n",
+                paired, speedup, 100 * c_higs / paired, 100 * c_mlp / paired, ok ? "met" : "MISSED");
+    s["targets"]["mlp_paired_rooms"] = paired;
+    s["targets"]["speedup_vs_mlp"] = speedup;
+    s["targets"]["speedup_met"] = ok;
+  }
+  if (memory_pairs > 0) {
+    std::printf("  HIGS memory / TSDF 2 cm, worst room: %.3f (<= 0.1): %s\n", worst_memory,
+                worst_memory <= 0.1 ? "met" : "MISSED");
+    s["targets"]["worst_memory_ratio_vs_tsdf_2cm"] = worst_memory;
+    s["targets"]["memory_met"] = worst_memory <= 0.1;
+  }
+  std::fflush(stdout);
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("bench_mapping: HIGS vs an iSDF-style MLP vs TSDF fusion");
+  Options o;
+  app.add_option("--seeds", o.seeds, "held-out synthetic room seeds")->capture_default_str();
+  app.add_option("--frames", o.frames, "frames per synthetic room")->capture_default_str();
+  app.add_option("--width", o.width, "synthetic frame width")->capture_default_str();
+  app.add_option("--height", o.height, "synthetic frame height")->capture_default_str();
+  app.add_option("--replica", o.replica, "Replica scene folder, 'auto' ($HIGS_DATA_DIR or ../shared/data) or 'none'")
+      ->capture_default_str();
+  app.add_option("--methods", o.methods, "subset of: higs mlp tsdf")->capture_default_str();
+  app.add_option("--higs-epochs", o.higs_epochs, "HIGS mapping epochs")->capture_default_str();
+  app.add_option("--mlp-epochs", o.mlp_epochs, "MLP baseline epochs")->capture_default_str();
+  app.add_option("--tsdf-voxels", o.tsdf_voxels, "TSDF voxel sizes (m)")->capture_default_str();
+  app.add_option("--mesh-voxel", o.mesh_voxel_m, "marching-cubes lattice for HIGS and MLP (m)")->capture_default_str();
+  app.add_option("--decoder", o.decoder, "SDF decoder weights (default: weights/sdf_decoder.pt)");
+  app.add_option("--threads", o.threads, "torch threads (0 = all cores)");
+  app.add_option("--json", o.json_file, "write results as JSON (after every row)");
+  app.add_option("--save", o.save_dir, "write meshes, renders and SDF slices here");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    higs::configure_allocator();
+    higs::configure_threads(o.threads);
+    if (o.decoder.empty()) o.decoder = higs::cli::default_weights_path("sdf_decoder.pt");
+    std::vector<Row> rows;
+    higs::Json summary;
+    const auto write_json = [&] {
+      if (o.json_file.empty()) return;
+      higs::Json j = {{"threads", torch::get_num_threads()}, {"frames", o.frames},
+                      {"higs_epochs", o.higs_epochs},        {"mlp_epochs", o.mlp_epochs},
+                      {"decoder", o.decoder},                {"rows", higs::Json::array()}};
+      for (const auto& r : rows) j["rows"].push_back(r.to_json());
+      if (!summary.is_null()) j["summary"] = summary;
+      higs::write_file_atomic(o.json_file, j.dump(2) + "\n");
+    };
+    std::printf("%-16s %-10s %9s %8s %9s %8s %10s\n", "scene", "method", "map_s", "mesh_s",
+                "chamf_cm", "F@5cm%", "memory_MB");
+    for (Scene& scene : open_scenes(o)) {
+      const higs::Dataset& ds = *scene.dataset;
+      if (!ds.ground_truth() || !ds.ground_truth()->mesh) {
+        std::printf("%s: no ground-truth mesh, skipped\n", scene.name.c_str());
+        continue;
+      }
+      const higs::TriangleMesh& gt = *ds.ground_truth()->mesh;
+      std::vector<higs::Frame> frames;
+      for (int64_t i = 0; i < ds.size(); ++i) frames.push_back(ds.frame(i));
+      higs::LocalMappingConfig hc;
+      hc.epochs = o.higs_epochs;
+      const higs::RayBank bank = higs::make_ray_bank(frames, hc.sampling);
+      const torch::Tensor observed = bank.surface_points(300000, 1);  // evaluation region
+      higs::ObservedMeshConfig mc;
+      mc.voxel_size_m = o.mesh_voxel_m;
+      const auto finish = [&](Row r, const higs::TriangleMesh& mesh, const higs::SdfQuery& sdf,
+                              const higs::GridSpec& box) {
+        r.scene = scene.name;
+        r.synthetic = scene.synthetic;
+        r.metrics = higs::evaluate_mesh_observed(mesh, gt, {}, observed);
+        r.extra["faces"] = mesh.num_faces();
+        save_outputs(o, r, mesh, sdf, box);
+        print_row(r);
+        rows.push_back(r);
+        write_json();
+      };
+
+      if (wants(o, "higs")) {
+        Row r;
+        r.method = "higs";
+        const higs::LocalMappingResult m = higs::map_local(bank, higs::load_sdf_decoder(o.decoder), hc);
+        r.map_s = m.timings.total_s;
+        higs::SdfMap map;
+        map.field = m.field;
+        map.observed = m.observed;
+        auto t0 = Clock::now();
+        const higs::TriangleMesh mesh = higs::extract_observed_mesh(map, mc);
+        r.mesh_s = seconds_since(t0);
+        higs::SdfField field = m.field;
+        for (const auto& p : field->parameters()) r.memory_bytes += double(p.numel() * p.element_size());
+        r.extra = {{"final_loss", m.epoch_loss.empty() ? 0.0 : m.epoch_loss.back()},
+                   {"timings_s", m.timings.to_json()}, {"epochs", o.higs_epochs}};
+        finish(r, mesh, [field](const torch::Tensor& p) mutable { return field->sdf_no_grad(p); },
+               field->grid()->spec());
+      }
+      for (double voxel : wants(o, "tsdf") ? o.tsdf_voxels : std::vector<double>{}) {
+        Row r;
+        char name[32];
+        std::snprintf(name, sizeof(name), "tsdf_%gcm", voxel * 100);
+        r.method = name;
+        higs::TsdfFusionConfig tc;
+        tc.voxel_size_m = voxel;
+        auto t0 = Clock::now();
+        const higs::TsdfVolume vol = higs::fuse_frames(frames, tc);
+        r.map_s = seconds_since(t0);
+        t0 = Clock::now();
+        const higs::TriangleMesh mesh = vol.extract_mesh();
+        r.mesh_s = seconds_since(t0);
+        r.memory_bytes = double(vol.memory_bytes());
+        finish(r, mesh, {}, {});
+      }
+      if (wants(o, "mlp")) {
+        Row r;
+        r.method = "mlp";
+        higs::MlpMappingConfig c;
+        c.epochs = o.mlp_epochs;
+        const higs::MlpMappingResult m = higs::map_mlp(bank, c);
+        r.map_s = m.timings.total_s;
+        const higs::SdfQuery sdf = [&m](const torch::Tensor& p) { return m.sdf_no_grad(p); };
+        auto t0 = Clock::now();
+        const higs::TriangleMesh mesh = higs::extract_observed_mesh(sdf, m.bounds, m.observed, mc);
+        r.mesh_s = seconds_since(t0);
+        r.memory_bytes = double(m.parameter_bytes());
+        r.extra = {{"final_loss", m.epoch_loss.empty() ? 0.0 : m.epoch_loss.back()},
+                   {"timings_s", m.timings.to_json()}, {"epochs", o.mlp_epochs}};
+        finish(r, mesh, sdf, m.bounds);
+      }
+    }
+    summary = summarise(rows);
+    write_json();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_mapping: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
