@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/tensor_check.h"
+#include "models/module_file.h"
 
 namespace higs {
 
@@ -63,40 +64,18 @@ torch::Tensor SdfDecoderImpl::forward(const torch::Tensor& features) {
 }
 
 void save_sdf_decoder(const std::string& path, SdfDecoder& decoder) {
-  torch::serialize::OutputArchive archive;
-  decoder->save(archive);
-  archive.write("config", c10::IValue(decoder->config().to_json().dump()));
-  archive.write("kind", c10::IValue(std::string("sdf_decoder")));
-  std::ostringstream bytes;
-  archive.save_to(bytes);
-  write_file_atomic(path, bytes.str());
+  save_module_file(path, *decoder, "sdf_decoder", decoder->config().to_json());
 }
 
 SdfDecoder load_sdf_decoder(const std::string& path, torch::Device device) {
-  const std::string where = "decoder file '" + path + "'";
-  const std::string bytes = read_file(path);
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(bytes.data(), bytes.size());
-    c10::IValue kind, text;
-    archive.read("kind", kind);
-    if (!kind.isString() || kind.toStringRef() != "sdf_decoder") {
-      throw Error(where + " does not hold an SDF decoder");
-    }
-    archive.read("config", text);
-    SdfDecoder decoder(SdfDecoderConfig::from_json(Json::parse(text.toStringRef()), "config"));
-    decoder->load(archive);
-    decoder->to(device);
-    return decoder;
-  } catch (const c10::Error& e) {
-    throw Error(where + " is truncated, corrupt or of another architecture: " +
-                e.what_without_backtrace());
-  } catch (const Json::exception& e) {
-    throw Error(where + " has an unreadable config record: " + e.what());
-  } catch (const Error& e) {
-    const std::string msg = e.what();
-    throw Error(msg.rfind(where, 0) == 0 ? msg : where + ": " + msg);
-  }
+  SdfDecoder decoder{nullptr};
+  read_module_file(path, "sdf_decoder", "decoder",
+                   [&](const Json& config, torch::serialize::InputArchive& archive) {
+                     decoder = SdfDecoder(SdfDecoderConfig::from_json(config, "config"));
+                     decoder->load(archive);
+                   });
+  decoder->to(device);
+  return decoder;
 }
 
 }  // namespace higs

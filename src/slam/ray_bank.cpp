@@ -94,6 +94,17 @@ void require_frames(int64_t n) {
 }
 }  // namespace
 
+RayBank RayBank::with_poses(const torch::Tensor& R, const torch::Tensor& t) const {
+  require_frames(num_frames());
+  consolidate();
+  check_tensor(R, "R_world_sensor", {num_frames(), 3, 3}, torch::kFloat32);
+  check_tensor(t, "t_world_sensor", {num_frames(), 3}, torch::kFloat32);
+  RayBank out = *this;
+  out.R_ = R.contiguous();
+  out.t_ = t.contiguous();
+  return out;
+}
+
 const torch::Tensor& RayBank::dirs() const { require_frames(num_frames()); consolidate(); return dirs_; }
 const torch::Tensor& RayBank::depth() const { require_frames(num_frames()); consolidate(); return depth_; }
 const torch::Tensor& RayBank::frame_offset() const { require_frames(num_frames()); consolidate(); return offset_; }

@@ -41,6 +41,10 @@ class RayBank {
   // points in the world frame: [K,3] float32. Seeded by `seed`.
   torch::Tensor surface_points(int64_t max_points, uint64_t seed = 0) const;
 
+  // The same rays under other poses (e.g. perturbed ones for training):
+  // R [F,3,3], t [F,3] float32, one per frame. Ray tensors are shared.
+  RayBank with_poses(const torch::Tensor& R_world_sensor, const torch::Tensor& t_world_sensor) const;
+
   double min_depth_m() const { return min_depth_m_; }
   double max_depth_m() const { return max_depth_m_; }
 

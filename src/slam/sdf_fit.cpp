@@ -9,14 +9,11 @@
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/stopwatch.h"
 
 namespace higs {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 Json to_json_array(const std::vector<double>& v) {
   Json a = Json::array();
@@ -62,7 +59,7 @@ int64_t SdfFitSchedule::passes_per_epoch(int64_t frames) const {
 }
 
 Json MappingTimings::to_json() const {
-  return {{"setup_s", setup_s},       {"sampling_s", sampling_s}, {"forward_s", forward_s},
+  return {{"setup_s", setup_s},       {"encoder_s", encoder_s}, {"sampling_s", sampling_s}, {"forward_s", forward_s},
           {"backward_s", backward_s}, {"step_s", step_s},         {"observed_s", observed_s},
           {"total_s", total_s}};
 }
@@ -141,6 +138,7 @@ void fit_sdf(const RayBank& bank, const SdfPredictor& predict, torch::optim::Opt
     spdlog::debug("{}: epoch {}/{} loss {:.5f} (near {:.5f}, free {:.5f})", label, epoch + 1,
                   c.epochs, history.epoch_loss.back(), history.epoch_near_surface.back(),
                   history.epoch_free_space.back());
+    if (hooks.after_epoch) hooks.after_epoch(epoch + 1);
   }
   progress.finish();
 }

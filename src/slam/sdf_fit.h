@@ -44,6 +44,7 @@ struct SdfFitSchedule {
 // Wall-clock seconds per phase of a fit.
 struct MappingTimings {
   double setup_s = 0;     // model / grid construction
+  double encoder_s = 0;   // learned initialisation (Algorithm 1, lines 2-4)
   double sampling_s = 0;  // ray sampling
   double forward_s = 0;   // model evaluation and loss
   double backward_s = 0;  // autograd
@@ -68,6 +69,7 @@ using SdfPredictor = std::function<torch::Tensor(const torch::Tensor& points)>;
 
 struct SdfFitHooks {
   std::function<void(int epoch)> before_epoch;  // e.g. a coarse-to-fine switch
+  std::function<void(int epochs_done)> after_epoch;  // e.g. snapshots of the map
 };
 
 // Runs schedule.epochs epochs of `optimizer` on the cost of `predict` over the

@@ -7,14 +7,10 @@
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/stopwatch.h"
 
 namespace higs {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // Non-finite values become null (JSON has no inf).
 Json number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
@@ -53,7 +49,8 @@ void SdfMapRunConfig::validate(const std::string& path) const {
   metrics.validate(p + "metrics");
 }
 
-SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const SdfMapRunConfig& c) {
+SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const SdfMapRunConfig& c,
+                                std::vector<SdfEncoder> encoders) {
   c.validate("map");
   const auto t_start = Clock::now();
   SdfMapRunResult out;
@@ -75,7 +72,7 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
   breakdown["load"] = seconds_since(t0);
 
   t0 = Clock::now();
-  out.mapping = map_local(bank, decoder, c.mapping);
+  out.mapping = map_local(bank, decoder, c.mapping, std::move(encoders));
   breakdown["mapping"] = seconds_since(t0);
   out.map.field = out.mapping.field;
   out.map.observed = out.mapping.observed;
@@ -104,7 +101,7 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
   }
   const auto& grid = out.map.field->grid();
   int64_t decoder_bytes = 0;
-  for (const auto& p : decoder->parameters()) decoder_bytes += p.numel() * int64_t(p.element_size());
+  for (const auto& p : out.map.field->decoder()->parameters()) decoder_bytes += p.numel() * int64_t(p.element_size());
   m["map_bytes"] = grid->total_memory_bytes() + decoder_bytes;
   m["map_grid_bytes"] = grid->total_memory_bytes();
   m["frames"] = n;
@@ -113,6 +110,7 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
   m["mesh_faces"] = out.mesh.num_faces();
   m["grid"] = grid->spec().to_json();
   m["mapping"] = {{"epochs", c.mapping.epochs},
+                  {"initialisation", c.mapping.initialisation},
                   {"steps", out.mapping.steps},
                   {"samples", out.mapping.samples},
                   {"final_loss", out.mapping.epoch_loss.empty() ? Json(nullptr)

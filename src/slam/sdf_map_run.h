@@ -12,6 +12,7 @@
 #include <torch/torch.h>
 
 #include <string>
+#include <vector>
 
 #include "core/config.h"
 #include "core/dataset.h"
@@ -48,7 +49,9 @@ struct SdfMapRunResult {
 };
 
 // Runs load + map + mesh + evaluation (when the dataset has a GT mesh).
+// encoders: one per grid level, used when mapping.initialisation = "full".
 SdfMapRunResult run_sdf_mapping(const Dataset& dataset, SdfDecoder decoder,
-                                const SdfMapRunConfig& config);
+                                const SdfMapRunConfig& config,
+                                std::vector<SdfEncoder> encoders = {});
 
 }  // namespace higs

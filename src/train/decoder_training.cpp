@@ -12,16 +12,13 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/progress.h"
+#include "core/stopwatch.h"
 #include "slam/local_mapper.h"
 #include "slam/ray_bank.h"
 
 namespace higs {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // One training room: its rays and its own grid with an optimiser.
 struct Room {
@@ -31,20 +28,11 @@ struct Room {
   std::unique_ptr<torch::optim::Adam> opt;
 };
 
-Room make_room(uint64_t seed, const DecoderTrainingConfig& c) {
-  SynthDatasetConfig sc = c.synth;
-  sc.seed = seed;
-  sc.frames = c.frames_per_scene;
-  sc.features = false;
-  sc.utterances = false;
-  sc.render.width = c.width;
-  sc.render.height = c.height;
-  const SynthDataset ds(sc);
+Room make_room(TrainingRoom&& room, const DecoderTrainingConfig& c) {
   Room r;
-  r.seed = seed;
-  r.bank = std::make_unique<RayBank>(c.sampling.min_depth_m, c.sampling.max_depth_m);
-  for (int64_t i = 0; i < ds.size(); ++i) r.bank->add_frame(ds.frame(i));
-  if (r.bank->num_rays() == 0) throw Error("decoder training: room seed " + std::to_string(seed) + " has no valid depth");
+  r.seed = room.seed;
+  r.bank = std::move(room.bank);
+  const uint64_t seed = r.seed;
   const GridSpec spec = build_grid_spec(r.bank->surface_points(c.grid.max_points, seed), c.grid);
   torch::manual_seed(c.seed * 7919 + seed);
   r.grid = HierarchicalGrid(spec, c.init);
@@ -53,11 +41,6 @@ Room make_room(uint64_t seed, const DecoderTrainingConfig& c) {
   return r;
 }
 
-Json seeds_json(const std::vector<uint64_t>& s) {
-  Json a = Json::array();
-  for (auto x : s) a.push_back(x);
-  return a;
-}
 
 void save_checkpoint(const std::string& path, int epoch, SdfDecoder& decoder,
                      torch::optim::Adam& dec_opt, std::vector<Room>& rooms,
@@ -76,7 +59,7 @@ void save_checkpoint(const std::string& path, int epoch, SdfDecoder& decoder,
     ar.write("grid_optimizer" + std::to_string(i), o);
   }
   Json meta = {{"epoch", epoch},
-               {"seeds", seeds_json(c.seeds())},
+               {"seeds", c.seeds_json()},
                {"decoder", c.decoder.to_json()},
                {"loss", res.epoch_loss},
                {"near_surface", res.epoch_near_surface},
@@ -103,9 +86,9 @@ int load_checkpoint(const std::string& path, SdfDecoder& decoder, torch::optim::
   } catch (const c10::Error& e) {
     throw Error(where + ": not a decoder-training checkpoint (" + e.what_without_backtrace() + ")");
   }
-  if (meta.at("seeds") != seeds_json(c.seeds())) {
+  if (meta.at("seeds") != c.seeds_json()) {
     throw Error(where + " was made with room seeds " + meta.at("seeds").dump() +
-                ", the config asks for " + seeds_json(c.seeds()).dump());
+                ", the config asks for " + c.seeds_json().dump());
   }
   if (meta.at("decoder") != c.decoder.to_json()) {
     throw Error(where + " holds decoder " + meta.at("decoder").dump() + ", the config asks for " +
@@ -141,13 +124,8 @@ DecoderTrainingResult train_sdf_decoder(const DecoderTrainingConfig& c,
   DecoderTrainingResult res;
   auto t0 = Clock::now();
   std::vector<Room> rooms;
-  {
-    const auto seeds = c.seeds();
-    Progress progress("render rooms", int64_t(seeds.size()));
-    for (uint64_t s : seeds) {
-      rooms.push_back(make_room(s, c));
-      progress.advance();
-    }
+  for (TrainingRoom& room : render_training_rooms(c, c.sampling, "decoder training")) {
+    rooms.push_back(make_room(std::move(room), c));
   }
   res.data_time_s = seconds_since(t0);
 

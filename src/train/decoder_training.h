@@ -25,16 +25,12 @@
 #include "slam/grid_builder.h"
 #include "slam/sdf_loss.h"
 #include "slam/sdf_sampling.h"
+#include "train/training_rooms.h"
 
 namespace higs {
 
-struct DecoderTrainingConfig {
-  std::vector<uint64_t> train_seeds;  // empty = first_seed .. first_seed + num_scenes - 1
-  uint64_t first_seed = 1000;
-  int num_scenes = 24;
-  int64_t frames_per_scene = 12;
-  int width = 160;   // rendered image size (the camera keeps its field of view)
-  int height = 120;
+// The rooms (seeds, frames, image size, world settings; training_rooms.h) plus the schedule.
+struct DecoderTrainingConfig : TrainingRoomsConfig {
   int epochs = 80;
   int coarse_only_epochs = 15;  // App. B.1: fine levels on after 200 of 1200 epochs
   int frames_per_batch = 6;
@@ -47,14 +43,10 @@ struct DecoderTrainingConfig {
   SdfLossConfig loss;
   GridBuilderConfig grid;
   GridInitConfig init;
-  // Rendering and scene settings of the training rooms (seed/frames/size are
-  // overwritten per room from the fields above).
-  SynthDatasetConfig synth;
 
   static DecoderTrainingConfig from_json(const Json& j, const std::string& path);
   Json to_json() const;
   void validate(const std::string& path) const;  // throws higs::Error
-  std::vector<uint64_t> seeds() const;
 };
 
 struct DecoderTrainingResult {

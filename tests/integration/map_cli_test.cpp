@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <opencv2/imgcodecs.hpp>
 #include <filesystem>
 
 #include "cli/weights.h"
@@ -35,7 +36,7 @@ TEST(MapCli, WritesMapMeshAndMetrics) {
   const auto r = test::run_command(test::bin("higs_infer") + " --quiet map --dataset synth:4:6 --out " +
                                    dir + "/out --decoder " + dec + " --epochs 3" + kTiny);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"map.higs", "mesh.ply", "metrics.json", "config.json"}) {
+  for (const char* f : {"map.higs", "mesh.ply", "metrics.json", "config.json", "sdf_slice.png"}) {
     EXPECT_TRUE(std::filesystem::exists(dir + "/out/" + f)) << f;
   }
   const Json m = load_json_file(dir + "/out/metrics.json");
@@ -61,6 +62,13 @@ TEST(MapCli, WritesMapMeshAndMetrics) {
   EXPECT_TRUE(map.observed);
   const TriangleMesh mesh = read_ply(dir + "/out/mesh.ply");
   EXPECT_EQ(mesh.num_faces(), m["mesh_faces"].get<int64_t>());
+
+  // The slice covers the map's box at 2 cm per pixel (plus the legend below).
+  const cv::Mat slice = cv::imread(dir + "/out/sdf_slice.png");
+  ASSERT_FALSE(slice.empty());
+  const auto& spec = map.field->grid()->spec();
+  EXPECT_NEAR(slice.cols, (spec.bounds_max.x() - spec.bounds_min.x()) / 0.02, 1.0);
+  EXPECT_GE(slice.rows, (spec.bounds_max.y() - spec.bounds_min.y()) / 0.02 - 1.0);
 }
 
 TEST(MapCli, ErrorsAreOneLine) {

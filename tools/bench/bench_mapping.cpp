@@ -30,6 +30,7 @@
 #include "core/mesh_render.h"
 #include "core/ply_io.h"
 #include "core/sdf_slice.h"
+#include "core/stopwatch.h"
 #include "models/sdf_decoder.h"
 #include "slam/local_mapper.h"
 #include "slam/mlp_mapper.h"
@@ -38,10 +39,8 @@
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using higs::Clock;
+using higs::seconds_since;
 
 struct Scene {
   std::string name;
@@ -203,7 +202,7 @@ higs::Json summarise(const std::vector<Row>& rows) {
 int main(int argc, char** argv) {
   CLI::App app("bench_mapping: HIGS vs an iSDF-style MLP vs TSDF fusion");
   Options o;
-  app.add_option("--seeds", o.seeds, "held-out synthetic room seeds")->capture_default_str();
+  app.add_option("--seeds", o.seeds, "held-out synthetic room seeds (none: --seeds \"\")")->capture_default_str();
   app.add_option("--frames", o.frames, "frames per synthetic room")->capture_default_str();
   app.add_option("--width", o.width, "synthetic frame width")->capture_default_str();
   app.add_option("--height", o.height, "synthetic frame height")->capture_default_str();
@@ -236,19 +235,32 @@ int main(int argc, char** argv) {
     };
     std::printf("%-16s %-10s %9s %8s %9s %8s %10s\n", "scene", "method", "map_s", "mesh_s",
                 "chamf_cm", "F@5cm%", "memory_MB");
-    for (Scene& scene : open_scenes(o)) {
+    // Frames, rays and the evaluation region once per scene; then HIGS and
+    // TSDF on every scene, then the (much slower) MLP scene by scene, so a
+    // run cut short still holds the complete HIGS and TSDF columns.
+    std::vector<Scene> scenes = open_scenes(o);
+    std::vector<std::vector<higs::Frame>> frames(scenes.size());
+    std::vector<higs::RayBank> banks;
+    std::vector<torch::Tensor> regions;
+    higs::LocalMappingConfig hc;
+    hc.epochs = o.higs_epochs;
+    for (size_t k = 0; k < scenes.size(); ++k) {
+      const higs::Dataset& ds = *scenes[k].dataset;
+      for (int64_t i = 0; i < ds.size(); ++i) frames[k].push_back(ds.frame(i));
+      banks.push_back(higs::make_ray_bank(frames[k], hc.sampling));
+      regions.push_back(banks.back().surface_points(300000, 1));  // evaluation region
+    }
+    for (int phase = 0; phase < 2; ++phase)
+    for (size_t k = 0; k < scenes.size(); ++k) {
+      const Scene& scene = scenes[k];
       const higs::Dataset& ds = *scene.dataset;
       if (!ds.ground_truth() || !ds.ground_truth()->mesh) {
-        std::printf("%s: no ground-truth mesh, skipped\n", scene.name.c_str());
+        if (phase == 0) std::printf("%s: no ground-truth mesh, skipped\n", scene.name.c_str());
         continue;
       }
       const higs::TriangleMesh& gt = *ds.ground_truth()->mesh;
-      std::vector<higs::Frame> frames;
-      for (int64_t i = 0; i < ds.size(); ++i) frames.push_back(ds.frame(i));
-      higs::LocalMappingConfig hc;
-      hc.epochs = o.higs_epochs;
-      const higs::RayBank bank = higs::make_ray_bank(frames, hc.sampling);
-      const torch::Tensor observed = bank.surface_points(300000, 1);  // evaluation region
+      const higs::RayBank& bank = banks[k];
+      const torch::Tensor& observed = regions[k];
       higs::ObservedMeshConfig mc;
       mc.voxel_size_m = o.mesh_voxel_m;
       const auto finish = [&](Row r, const higs::TriangleMesh& mesh, const higs::SdfQuery& sdf,
@@ -263,7 +275,7 @@ int main(int argc, char** argv) {
         write_json();
       };
 
-      if (wants(o, "higs")) {
+      if (phase == 0 && wants(o, "higs")) {
         Row r;
         r.method = "higs";
         const higs::LocalMappingResult m = higs::map_local(bank, higs::load_sdf_decoder(o.decoder), hc);
@@ -281,7 +293,7 @@ int main(int argc, char** argv) {
         finish(r, mesh, [field](const torch::Tensor& p) mutable { return field->sdf_no_grad(p); },
                field->grid()->spec());
       }
-      for (double voxel : wants(o, "tsdf") ? o.tsdf_voxels : std::vector<double>{}) {
+      for (double voxel : phase == 0 && wants(o, "tsdf") ? o.tsdf_voxels : std::vector<double>{}) {
         Row r;
         char name[32];
         std::snprintf(name, sizeof(name), "tsdf_%gcm", voxel * 100);
@@ -289,7 +301,7 @@ int main(int argc, char** argv) {
         higs::TsdfFusionConfig tc;
         tc.voxel_size_m = voxel;
         auto t0 = Clock::now();
-        const higs::TsdfVolume vol = higs::fuse_frames(frames, tc);
+        const higs::TsdfVolume vol = higs::fuse_frames(frames[k], tc);
         r.map_s = seconds_since(t0);
         t0 = Clock::now();
         const higs::TriangleMesh mesh = vol.extract_mesh();
@@ -297,7 +309,7 @@ int main(int argc, char** argv) {
         r.memory_bytes = double(vol.memory_bytes());
         finish(r, mesh, {}, {});
       }
-      if (wants(o, "mlp")) {
+      if (phase == 1 && wants(o, "mlp")) {
         Row r;
         r.method = "mlp";
         higs::MlpMappingConfig c;

@@ -11,14 +11,12 @@
 #include "core/runtime.h"
 #include "core/marching_cubes.h"
 #include "core/mesh_metrics.h"
+#include "core/stopwatch.h"
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using higs::Clock;
+using higs::seconds_since;
 
 torch::Tensor brute_force_nn(const torch::Tensor& q, const torch::Tensor& t) {
   std::vector<torch::Tensor> parts;

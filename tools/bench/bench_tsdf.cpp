@@ -17,16 +17,14 @@
 #include "core/mesh_render.h"
 #include "core/ply_io.h"
 #include "core/sdf_slice.h"
+#include "core/stopwatch.h"
 #include "core/synth_sdf.h"
 #include "slam/tsdf_fusion.h"
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using higs::Clock;
+using higs::seconds_since;
 
 // Latitude-longitude sphere of radius 1 with 2 n^2 triangles (poles pinched).
 higs::TriangleMesh uv_sphere(int64_t n) {

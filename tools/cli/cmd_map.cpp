@@ -3,7 +3,9 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <filesystem>
 #include <memory>
 
@@ -14,6 +16,8 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/ply_io.h"
+#include "core/sdf_slice.h"
+#include "models/sdf_encoder.h"
 #include "models/sdf_map_io.h"
 #include "slam/sdf_map_run.h"
 
@@ -25,7 +29,20 @@ struct MapOptions {
   std::string out;
   std::string decoder;
   int epochs = -1;  // -1 = config
+  std::string init;         // "" = config map.mapping.initialisation
+  std::string encoder_dir;  // "" = the shipped weights folder
+  double slice_z_m = std::numeric_limits<double>::quiet_NaN();  // NaN = 40 % up the map's box
 };
+
+// sdf_slice.png: the map's SDF at one height, unobserved space grey (Fig. 5).
+void write_map_slice(const std::string& path, const SdfMap& map, double z_m) {
+  SdfField field = map.field;
+  const GridSpec& spec = field->grid()->spec();
+  if (!std::isfinite(z_m)) z_m = spec.bounds_min.z() + 0.4 * (spec.bounds_max.z() - spec.bounds_min.z());
+  write_sdf_slice_png(
+      path, [&field](const torch::Tensor& p) { return field->sdf_no_grad(p); }, spec.bounds_min,
+      spec.bounds_max, z_m, 0.02, [&map](const torch::Tensor& p) { return observed_mask(map, p); });
+}
 
 // "synth:SEED[:FRAMES]" uses the "synth" config section (image size, noise,
 // scene) so that tiny or custom rooms can be mapped without a folder; any
@@ -53,31 +70,46 @@ Json run_map(const AppState& state, const MapOptions& o) {
   const Json doc = resolve_config(state.opts, {"map", "synth"});
   SdfMapRunConfig config = SdfMapRunConfig::from_json(doc.value("map", Json::object()), "map");
   if (o.epochs >= 0) config.mapping.epochs = o.epochs;  // flags win over the config
+  if (!o.init.empty()) config.mapping.initialisation = o.init;
   config.validate("map");
   const std::string decoder_path = o.decoder.empty() ? default_weights_path("sdf_decoder.pt") : o.decoder;
   SdfDecoder decoder = load_sdf_decoder(decoder_path);
+  std::vector<SdfEncoder> encoders;
+  if (config.mapping.initialisation == "full") {
+    for (size_t l = 0; l < config.mapping.grid.levels.size(); ++l) {
+      const std::string file = "sdf_encoder_l" + std::to_string(l + 1) + ".pt";
+      encoders.push_back(load_sdf_encoder(o.encoder_dir.empty() ? default_weights_path(file)
+                                                                : o.encoder_dir + "/" + file));
+    }
+  }
 
   Json synth_config;
   auto ds = open_for_mapping(o.dataset, doc, synth_config);
   spdlog::info("map: dataset '{}' ({} frames), decoder '{}'", o.dataset, ds->size(), decoder_path);
-  SdfMapRunResult r = run_sdf_mapping(*ds, decoder, config);
+  SdfMapRunResult r = run_sdf_mapping(*ds, decoder, config, encoders);
 
   // Outputs: map, mesh, metrics, effective config.
   const auto t0 = std::chrono::steady_clock::now();
   make_dirs(o.out);
   const std::filesystem::path out(o.out);
   r.map.info["dataset_spec"] = o.dataset;
-  r.map.info["decoder_file"] = decoder_path;
+  std::string map_decoder = decoder_path;
+  if (config.mapping.initialisation == "no-ed") {
+    // The decoder was trained with this map: it travels with it.
+    map_decoder = (out / "decoder.pt").string();
+    save_sdf_decoder(map_decoder, r.map.field->decoder());
+  }
+  r.map.info["decoder_file"] = map_decoder;
   save_sdf_map((out / "map.higs").string(), r.map);
   write_ply((out / "mesh.ply").string(), r.mesh);
-  // The SDF slice picture (out / "sdf_slice.png") joins the outputs here.
+  write_map_slice((out / "sdf_slice.png").string(), r.map, o.slice_z_m);
   Json& m = r.metrics;
   m["map_file_bytes"] = static_cast<int64_t>(std::filesystem::file_size(out / "map.higs"));
   m["time_breakdown_s"]["writing"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   m["time_s"] = m["time_s"].get<double>() + m["time_breakdown_s"]["writing"].get<double>();
   m["dataset"] = o.dataset;
-  m["decoder"] = decoder_path;
+  m["decoder"] = map_decoder;
   Json effective = {{"map", config.to_json()}};
   if (!synth_config.is_null()) effective["synth"] = synth_config;
   m["config"] = effective;
@@ -125,6 +157,10 @@ void add_map_command(CLI::App& app, AppState& state) {
   cmd->add_option("--decoder", o->decoder, "SDF decoder weights (default: weights/sdf_decoder.pt)");
   cmd->add_option("--epochs", o->epochs, "Mapping epochs (default: config map.mapping.epochs, 20)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--init", o->init, "Initialisation: full (encoders), no-e (random features), no-ed (also a new decoder); default: config")
+      ->check(CLI::IsMember({"full", "no-e", "no-ed"}));
+  cmd->add_option("--encoders", o->encoder_dir, "Folder of sdf_encoder_l<k>.pt (default: weights/)");
+  cmd->add_option("--slice-z", o->slice_z_m, "Height of sdf_slice.png in metres (default: 40 % up the map's box)");
   cmd->callback([&state, o] { state.action = [&state, o] { run_map(state, *o); }; });
 
   auto d = std::make_shared<MapOptions>();

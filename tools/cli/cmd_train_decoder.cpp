@@ -4,11 +4,11 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <ctime>
 #include <filesystem>
 #include <memory>
 
 #include "cli/app.h"
+#include "cli/sidecar.h"
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/version.h"
@@ -23,27 +23,6 @@ struct TrainDecoderOptions {
   int epochs = -1;  // -1 = config
   bool resume = false;
 };
-
-// The command line as typed (for the sidecar), from /proc/self/cmdline.
-std::string command_line() {
-  std::string raw;
-  try {
-    raw = read_file("/proc/self/cmdline");
-  } catch (const Error&) {
-    return "higs_train decoder";
-  }
-  std::string out;
-  for (char ch : raw) out += ch == '\0' ? ' ' : ch;
-  while (!out.empty() && out.back() == ' ') out.pop_back();
-  return out;
-}
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char b[32];
-  std::strftime(b, sizeof(b), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return b;
-}
 
 void run_train_decoder(const AppState& state, const TrainDecoderOptions& o) {
   if (o.feature != "sdf") {
@@ -61,19 +40,11 @@ void run_train_decoder(const AppState& state, const TrainDecoderOptions& o) {
   SdfDecoder decoder = r.decoder;
   save_sdf_decoder(o.out, decoder);
 
-  const std::string command = command_line();
-  Json seeds = Json::array();
-  for (auto s : config.seeds()) seeds.push_back(s);
   auto last = [](const std::vector<double>& v) { return v.empty() ? Json(nullptr) : Json(v.back()); };
-  const Json sidecar = {
-      {"name", "sdf_decoder"},
-      {"weights", std::filesystem::path(o.out).filename().string()},
-      {"command", command},
-      {"created_utc", utc_now()},
-      {"version", version()},
-      {"git_commit", git_hash()},
+  Json sidecar = sidecar_header("sdf_decoder", o.out);
+  sidecar.update({
       {"data", {{"kind", "synthetic rooms (core/dataset_synth.h)"},
-                {"train_seeds", seeds},
+                {"train_seeds", config.seeds_json()},
                 {"evaluation_seeds", "0..99 (never used for training)"},
                 {"frames_per_scene", config.frames_per_scene},
                 {"image", std::to_string(config.width) + "x" + std::to_string(config.height)}}},
@@ -84,11 +55,9 @@ void run_train_decoder(const AppState& state, const TrainDecoderOptions& o) {
                          {"free_space_loss", last(r.epoch_free_space)}}},
       {"loss_history", r.epoch_loss},
       {"resumed_from_epoch", r.resumed_from_epoch},
-      {"time_s", {{"render", r.data_time_s}, {"train", r.train_time_s}}}};
-  std::filesystem::path sc(o.out);
-  sc.replace_extension(".json");
-  write_file_atomic(sc.string(), sidecar.dump(2) + "\n");
-  spdlog::info("train decoder: wrote '{}' and '{}' (final loss {})", o.out, sc.string(),
+      {"time_s", {{"render", r.data_time_s}, {"train", r.train_time_s}}}});
+  const std::string sc = write_sidecar(o.out, sidecar);
+  spdlog::info("train decoder: wrote '{}' and '{}' (final loss {})", o.out, sc,
                sidecar["final_metrics"]["loss"].dump());
 }
 

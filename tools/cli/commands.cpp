@@ -11,6 +11,7 @@ void add_mesh_command(CLI::App& app, AppState& state);
 void add_eval_command(CLI::App& app, AppState& state);
 void add_render_command(CLI::App& app, AppState& state);
 void add_train_decoder_command(CLI::App& app, AppState& state);
+void add_train_encoder_command(CLI::App& app, AppState& state);
 
 void add_infer_commands(CLI::App& app, AppState& state) {
   add_synth_command(app, state);
@@ -22,6 +23,9 @@ void add_infer_commands(CLI::App& app, AppState& state) {
   add_render_command(app, state);
 }
 
-void add_train_commands(CLI::App& app, AppState& state) { add_train_decoder_command(app, state); }
+void add_train_commands(CLI::App& app, AppState& state) {
+  add_train_decoder_command(app, state);
+  add_train_encoder_command(app, state);
+}
 
 }  // namespace higs::cli

@@ -1,0 +1,27 @@
+// The shipped configuration files load through their config structs (unknown
+// keys would be errors) and hold the documented defaults.
+#include <gtest/gtest.h>
+
+#include "core/config.h"
+#include "slam/sdf_map_run.h"
+#include "train/decoder_training.h"
+#include "train/encoder_training.h"
+
+namespace higs {
+namespace {
+
+Json section(const std::string& file, const std::string& name) {
+  return load_json_file(std::string(HIGS_SOURCE_DIR) + "/configs/" + file).at(name);
+}
+
+TEST(Configs, ShippedFilesLoadAndMatchTheDefaults) {
+  const auto map = SdfMapRunConfig::from_json(section("map.json", "map"), "map");
+  EXPECT_EQ(map.to_json(), SdfMapRunConfig{}.to_json());
+  const auto dec = DecoderTrainingConfig::from_json(section("train_decoder.json", "train_decoder"), "train_decoder");
+  EXPECT_EQ(dec.seeds().front(), 1000u);
+  const auto enc = EncoderTrainingConfig::from_json(section("train_encoder.json", "train_encoder"), "train_encoder");
+  EXPECT_EQ(enc.to_json(), EncoderTrainingConfig{}.to_json());
+}
+
+}  // namespace
+}  // namespace higs
