@@ -2,27 +2,17 @@
 // the right sign at free-space and behind-surface points.
 #include <gtest/gtest.h>
 
-#include "core/dataset_synth.h"
 #include "models/sdf_map_io.h"
 #include "slam/local_mapper.h"
 #include "slam/observed_grid.h"
 #include "slam/test_decoders.h"
+#include "slam/room_fixtures.h"
 
 namespace higs {
 namespace {
 
 RayBank tiny_room_bank(const SdfSamplingConfig& sampling) {
-  SynthDatasetConfig c;
-  c.seed = 3;
-  c.frames = 8;
-  c.features = false;
-  c.utterances = false;
-  c.render.width = 64;
-  c.render.height = 48;
-  const SynthDataset ds(c);
-  RayBank bank(sampling.min_depth_m, sampling.max_depth_m);
-  for (int64_t i = 0; i < ds.size(); ++i) bank.add_frame(ds.frame(i));
-  return bank;
+  return test::synth_room_bank(3, 8, 64, 48, sampling);
 }
 
 TEST(LocalMapper, ReducesTheLossAndGetsTheSignRight) {

@@ -3,27 +3,17 @@
 // gives the same surface as the map path for the same field.
 #include <gtest/gtest.h>
 
-#include "core/dataset_synth.h"
 #include "slam/local_mapper.h"
 #include "slam/mlp_mapper.h"
 #include "slam/observed_mesh.h"
 #include "slam/test_decoders.h"
+#include "slam/room_fixtures.h"
 
 namespace higs {
 namespace {
 
 RayBank tiny_bank(const SdfSamplingConfig& sampling) {
-  SynthDatasetConfig c;
-  c.seed = 3;
-  c.frames = 6;
-  c.features = false;
-  c.utterances = false;
-  c.render.width = 48;
-  c.render.height = 36;
-  const SynthDataset ds(c);
-  RayBank bank(sampling.min_depth_m, sampling.max_depth_m);
-  for (int64_t i = 0; i < ds.size(); ++i) bank.add_frame(ds.frame(i));
-  return bank;
+  return test::synth_room_bank(3, 6, 48, 36, sampling);
 }
 
 TEST(MlpMapper, FitsTheRoom) {

@@ -5,10 +5,10 @@
 
 #include <gtest/gtest.h>
 
-#include "core/dataset_synth.h"
 #include "core/error.h"
 #include "slam/local_mapper.h"
 #include "slam/test_decoders.h"
+#include "slam/room_fixtures.h"
 
 namespace higs {
 namespace {
@@ -54,20 +54,7 @@ TEST(SdfEncoderInit, PoolingMatchesAPerSampleReference) {
   EXPECT_TRUE(torch::equal(pooled[3], (count > 0).to(torch::kFloat32)));
 }
 
-RayBank tiny_bank() {
-  SynthDatasetConfig c;
-  c.seed = 6;
-  c.frames = 5;
-  c.features = false;
-  c.utterances = false;
-  c.render.width = 48;
-  c.render.height = 36;
-  const SynthDataset ds(c);
-  SdfSamplingConfig s;
-  RayBank bank(s.min_depth_m, s.max_depth_m);
-  for (int64_t i = 0; i < ds.size(); ++i) bank.add_frame(ds.frame(i));
-  return bank;
-}
+RayBank tiny_bank() { return test::synth_room_bank(6, 5, 48, 36); }
 
 std::vector<SdfEncoder> untrained_encoders() {
   torch::manual_seed(4);

@@ -2,25 +2,15 @@
 // the cost of a one-parameter model goes down.
 #include <gtest/gtest.h>
 
-#include "core/dataset_synth.h"
 #include "slam/local_mapper.h"
 #include "slam/sdf_fit.h"
+#include "slam/room_fixtures.h"
 
 namespace higs {
 namespace {
 
 RayBank small_room_bank(const SdfSamplingConfig& sampling) {
-  SynthDatasetConfig c;
-  c.seed = 5;
-  c.frames = 8;
-  c.features = false;
-  c.utterances = false;
-  c.render.width = 48;
-  c.render.height = 36;
-  const SynthDataset ds(c);
-  RayBank bank(sampling.min_depth_m, sampling.max_depth_m);
-  for (int64_t i = 0; i < ds.size(); ++i) bank.add_frame(ds.frame(i));
-  return bank;
+  return test::synth_room_bank(5, 8, 48, 36, sampling);
 }
 
 TEST(SdfFit, PassesPerEpochCoverMinRays) {
