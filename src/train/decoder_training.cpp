@@ -5,9 +5,7 @@
 
 #include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <memory>
-#include <sstream>
 
 #include "core/error.h"
 #include "core/file_util.h"
@@ -15,6 +13,7 @@
 #include "core/stopwatch.h"
 #include "slam/local_mapper.h"
 #include "slam/ray_bank.h"
+#include "train/checkpoint_file.h"
 
 namespace higs {
 namespace {
@@ -64,28 +63,15 @@ void save_checkpoint(const std::string& path, int epoch, SdfDecoder& decoder,
                {"loss", res.epoch_loss},
                {"near_surface", res.epoch_near_surface},
                {"free_space", res.epoch_free_space}};
-  ar.write("meta", c10::IValue(meta.dump()));
-  std::ostringstream bytes;
-  ar.save_to(bytes);
-  write_file_atomic(path, bytes.str());
+  write_checkpoint(path, ar, meta);
 }
 
 int load_checkpoint(const std::string& path, SdfDecoder& decoder, torch::optim::Adam& dec_opt,
                     std::vector<Room>& rooms, DecoderTrainingResult& res,
                     const DecoderTrainingConfig& c) {
   const std::string where = "checkpoint '" + path + "'";
-  if (!std::filesystem::exists(path)) throw Error(where + " does not exist (nothing to resume)");
-  const std::string bytes = read_file(path);
   torch::serialize::InputArchive ar;
-  Json meta;
-  try {
-    ar.load_from(bytes.data(), bytes.size());
-    c10::IValue m;
-    ar.read("meta", m);
-    meta = Json::parse(m.toStringRef());
-  } catch (const c10::Error& e) {
-    throw Error(where + ": not a decoder-training checkpoint (" + e.what_without_backtrace() + ")");
-  }
+  const Json meta = open_checkpoint(path, "decoder-training", ar);
   if (meta.at("seeds") != c.seeds_json()) {
     throw Error(where + " was made with room seeds " + meta.at("seeds").dump() +
                 ", the config asks for " + c.seeds_json().dump());

@@ -5,8 +5,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <filesystem>
-#include <sstream>
 
 #include "core/error.h"
 #include "core/file_util.h"
@@ -16,6 +14,7 @@
 #include "core/stopwatch.h"
 #include "slam/local_mapper.h"
 #include "slam/sdf_encoder_init.h"
+#include "train/checkpoint_file.h"
 
 namespace higs {
 namespace {
@@ -77,43 +76,15 @@ void save_checkpoint(const std::string& path, const Json& meta, std::vector<SdfE
   }
   opt.save(o);
   ar.write("optimizer", o);
-  ar.write("meta", c10::IValue(meta.dump()));
-  std::ostringstream bytes;
-  ar.save_to(bytes);
-  write_file_atomic(path, bytes.str());
-}
-
-Json read_checkpoint_meta(const std::string& path) {
-  const std::string where = "checkpoint '" + path + "'";
-  if (!std::filesystem::exists(path)) throw Error(where + " does not exist (nothing to resume)");
-  const std::string bytes = read_file(path);
-  try {
-    torch::serialize::InputArchive ar;
-    ar.load_from(bytes.data(), bytes.size());
-    c10::IValue m;
-    ar.read("meta", m);
-    return Json::parse(m.toStringRef());
-  } catch (const c10::Error& e) {
-    throw Error(where + ": not an encoder-training checkpoint (" + e.what_without_backtrace() + ")");
-  }
+  write_checkpoint(path, ar, meta);
 }
 
 // Restores encoders, optimiser and history after checking the settings.
 void load_checkpoint(const std::string& path, const Json& expected, std::vector<SdfEncoder>& encoders,
                      torch::optim::Adam& opt, EncoderTrainingResult& res) {
   const std::string where = "checkpoint '" + path + "'";
-  if (!std::filesystem::exists(path)) throw Error(where + " does not exist (nothing to resume)");
-  const std::string bytes = read_file(path);
   torch::serialize::InputArchive ar;
-  Json meta;
-  try {
-    ar.load_from(bytes.data(), bytes.size());
-    c10::IValue m;
-    ar.read("meta", m);
-    meta = Json::parse(m.toStringRef());
-  } catch (const c10::Error& e) {
-    throw Error(where + ": not an encoder-training checkpoint (" + e.what_without_backtrace() + ")");
-  }
+  const Json meta = open_checkpoint(path, "encoder-training", ar);
   for (const char* key : {"seeds", "levels", "encoder"}) {
     if (meta.at(key) != expected.at(key)) {
       throw Error(where + " was made with " + key + " " + meta.at(key).dump() +
@@ -188,7 +159,8 @@ EncoderTrainingResult train_sdf_encoders(const EncoderTrainingConfig& c, SdfDeco
   const Json expected = checkpoint_meta(c, spec0, 0, 0, res);
   if (resume) {
     // The optimiser saved is the one of the level in progress: build it first.
-    const Json meta = read_checkpoint_meta(checkpoint_path);
+    torch::serialize::InputArchive probe;
+    const Json meta = open_checkpoint(checkpoint_path, "encoder-training", probe);
     start_level = meta.at("level").get<int>();
     start_epoch = meta.at("epoch").get<int>();
     if (start_level < 0 || start_level > levels) {
