@@ -26,13 +26,6 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
-execute_process(COMMAND git rev-parse --short HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE HIGS_GIT_HASH
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT HIGS_GIT_HASH)
-  set(HIGS_GIT_HASH "unknown")
-endif()
-
 include(cmake/HigsTarget.cmake)
 
 # One static library per src/ folder: core <- models <- slam, train.

@@ -35,11 +35,12 @@ struct LocalMappingConfig : SdfFitSchedule {
   double observed_voxel_m = 0.0;  // observed-grid spacing; 0 = the finest level's voxel
   // Where the optimisation starts (the variants of the paper's Table 7):
   //   "full":  pre-trained decoder, features predicted level by level by the
-  //            encoders (Algorithm 1); needs one encoder per level;
+  //            encoders (Algorithm 1); needs one encoder per level (the
+  //            shipped weights/sdf_encoder_l<k>.pt); the default;
   //   "no-e":  pre-trained decoder, features from `init` (random);
   //   "no-ed": features from `init`, and a freshly initialised decoder
   //            optimised jointly with them (Adam, decoder_learning_rate).
-  std::string initialisation = "no-e";
+  std::string initialisation = "full";
   double decoder_learning_rate = 1e-3;  // "no-ed" only (the pre-training step size)
   GridBuilderConfig grid;
   GridInitConfig init;

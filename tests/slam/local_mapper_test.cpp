@@ -17,6 +17,7 @@ RayBank tiny_room_bank(const SdfSamplingConfig& sampling) {
 
 TEST(LocalMapper, ReducesTheLossAndGetsTheSignRight) {
   LocalMappingConfig c;
+  c.initialisation = "no-e";  // random features: the test is about the optimisation
   c.epochs = 15;
   c.frames_per_batch = 2;
   c.learning_rate = 0.05;
@@ -59,6 +60,7 @@ TEST(LocalMapper, ReducesTheLossAndGetsTheSignRight) {
 
 TEST(LocalMapper, CoarseToFineKeepsTheFineLevelUntouchedAtFirst) {
   LocalMappingConfig c;
+  c.initialisation = "no-e";
   c.epochs = 2;
   c.coarse_only_epochs = 2;
   c.frames_per_batch = 4;

@@ -59,6 +59,7 @@ TEST(MlpMapper, RejectsBadConfig) {
 
 TEST(ObservedMesh, FieldPathMatchesTheMapPath) {
   LocalMappingConfig c;
+  c.initialisation = "no-e";
   c.epochs = 3;
   c.min_rays_per_epoch = 0;
   const RayBank bank = tiny_bank(c.sampling);

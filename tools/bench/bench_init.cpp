@@ -1,5 +1,5 @@
 // Learned initialisation (Sec. 4.2, Table 7 of the paper): F-score and time
-// of the three mapping variants after 0, 5, 10, 20 and 100 epochs, on the
+// of the three mapping variants after 0, 1, 2, 5, 10, 20 and 100 epochs, on the
 // same frames in the same run:
 //   full  = pre-trained decoder + encoders (Algorithm 1),
 //   no-e  = pre-trained decoder, random features,
@@ -153,7 +153,7 @@ higs::Json summarise(const std::vector<Point>& points, const std::string& plot_f
 int main(int argc, char** argv) {
   CLI::App app("bench_init: learned initialisation vs random features vs no pre-training");
   std::vector<uint64_t> seeds{0, 1, 2, 3, 4};
-  std::vector<int> checkpoints{0, 5, 10, 20, 100};
+  std::vector<int> checkpoints{0, 1, 2, 5, 10, 20, 100};
   std::vector<std::string> variants{"full", "no-e", "no-ed"};
   int64_t frames_n = 100;
   int threads = 0;
@@ -179,11 +179,7 @@ int main(int argc, char** argv) {
     base.epochs = last;
     std::vector<higs::SdfEncoder> encoders;
     const bool full = std::find(variants.begin(), variants.end(), "full") != variants.end();
-    for (size_t l = 0; full && l < base.grid.levels.size(); ++l) {
-      const std::string file = "sdf_encoder_l" + std::to_string(l + 1) + ".pt";
-      encoders.push_back(higs::load_sdf_encoder(encoder_dir.empty() ? higs::cli::default_weights_path(file)
-                                                                    : encoder_dir + "/" + file));
-    }
+    if (full) encoders = higs::cli::load_sdf_encoders(encoder_dir, base.grid.levels.size());
     std::vector<Point> points;
     const auto write_json = [&](const higs::Json& summary) {
       if (json_file.empty()) return;

@@ -53,6 +53,7 @@ struct Options {
   int64_t frames = 100;
   int width = 320, height = 240, threads = 0;
   std::string replica = "auto", decoder, json_file, save_dir;
+  std::string init = higs::LocalMappingConfig{}.initialisation, encoder_dir;
   std::vector<std::string> methods{"higs", "mlp", "tsdf"};
   int higs_epochs = 20, mlp_epochs = 100;
   std::vector<double> tsdf_voxels{0.1, 0.02};
@@ -214,6 +215,10 @@ int main(int argc, char** argv) {
   app.add_option("--tsdf-voxels", o.tsdf_voxels, "TSDF voxel sizes (m)")->capture_default_str();
   app.add_option("--mesh-voxel", o.mesh_voxel_m, "marching-cubes lattice for HIGS and MLP (m)")->capture_default_str();
   app.add_option("--decoder", o.decoder, "SDF decoder weights (default: weights/sdf_decoder.pt)");
+  app.add_option("--init", o.init, "HIGS initialisation: full, no-e or no-ed")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"full", "no-e", "no-ed"}));
+  app.add_option("--encoders", o.encoder_dir, "folder of sdf_encoder_l<k>.pt (default: weights/)");
   app.add_option("--threads", o.threads, "torch threads (0 = all cores)");
   app.add_option("--json", o.json_file, "write results as JSON (after every row)");
   app.add_option("--save", o.save_dir, "write meshes, renders and SDF slices here");
@@ -227,7 +232,7 @@ int main(int argc, char** argv) {
     const auto write_json = [&] {
       if (o.json_file.empty()) return;
       higs::Json j = {{"threads", torch::get_num_threads()}, {"frames", o.frames},
-                      {"higs_epochs", o.higs_epochs},        {"mlp_epochs", o.mlp_epochs},
+                      {"higs_epochs", o.higs_epochs},        {"mlp_epochs", o.mlp_epochs}, {"init", o.init},
                       {"decoder", o.decoder},                {"rows", higs::Json::array()}};
       for (const auto& r : rows) j["rows"].push_back(r.to_json());
       if (!summary.is_null()) j["summary"] = summary;
@@ -244,6 +249,11 @@ int main(int argc, char** argv) {
     std::vector<torch::Tensor> regions;
     higs::LocalMappingConfig hc;
     hc.epochs = o.higs_epochs;
+    hc.initialisation = o.init;
+    std::vector<higs::SdfEncoder> encoders;
+    if (o.init == "full" && wants(o, "higs")) {
+      encoders = higs::cli::load_sdf_encoders(o.encoder_dir, hc.grid.levels.size());
+    }
     for (size_t k = 0; k < scenes.size(); ++k) {
       const higs::Dataset& ds = *scenes[k].dataset;
       for (int64_t i = 0; i < ds.size(); ++i) frames[k].push_back(ds.frame(i));
@@ -278,7 +288,7 @@ int main(int argc, char** argv) {
       if (phase == 0 && wants(o, "higs")) {
         Row r;
         r.method = "higs";
-        const higs::LocalMappingResult m = higs::map_local(bank, higs::load_sdf_decoder(o.decoder), hc);
+        const higs::LocalMappingResult m = higs::map_local(bank, higs::load_sdf_decoder(o.decoder), hc, encoders);
         r.map_s = m.timings.total_s;
         higs::SdfMap map;
         map.field = m.field;

@@ -76,11 +76,7 @@ Json run_map(const AppState& state, const MapOptions& o) {
   SdfDecoder decoder = load_sdf_decoder(decoder_path);
   std::vector<SdfEncoder> encoders;
   if (config.mapping.initialisation == "full") {
-    for (size_t l = 0; l < config.mapping.grid.levels.size(); ++l) {
-      const std::string file = "sdf_encoder_l" + std::to_string(l + 1) + ".pt";
-      encoders.push_back(load_sdf_encoder(o.encoder_dir.empty() ? default_weights_path(file)
-                                                                : o.encoder_dir + "/" + file));
-    }
+    encoders = load_sdf_encoders(o.encoder_dir, config.mapping.grid.levels.size());
   }
 
   Json synth_config;

@@ -31,4 +31,13 @@ std::string default_weights_path(const std::string& file) {
   return path.string();
 }
 
+std::vector<SdfEncoder> load_sdf_encoders(const std::string& dir, size_t levels) {
+  std::vector<SdfEncoder> encoders;
+  for (size_t l = 0; l < levels; ++l) {
+    const std::string file = "sdf_encoder_l" + std::to_string(l + 1) + ".pt";
+    encoders.push_back(load_sdf_encoder(dir.empty() ? default_weights_path(file) : dir + "/" + file));
+  }
+  return encoders;
+}
+
 }  // namespace higs::cli

@@ -3,11 +3,19 @@
 // the source tree's weights/ folder).
 #pragma once
 #include <string>
+#include <vector>
+
+#include "models/sdf_encoder.h"
 
 namespace higs::cli {
 
 // Path of weights file `file` (e.g. "sdf_decoder.pt"). Throws higs::Error
 // naming the place looked at and how to point elsewhere when it is missing.
 std::string default_weights_path(const std::string& file);
+
+// The SDF initialisation encoders of a `levels`-level grid:
+// DIR/sdf_encoder_l1.pt (coarse) .. l<levels>.pt, or the shipped ones when
+// `dir` is empty.
+std::vector<SdfEncoder> load_sdf_encoders(const std::string& dir, size_t levels);
 
 }  // namespace higs::cli
