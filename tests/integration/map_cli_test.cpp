@@ -107,5 +107,13 @@ TEST(WeightsPath, FindsFilesThroughTheEnvironment) {
   ::unsetenv("HIGS_WEIGHTS_DIR");
 }
 
+TEST(WeightsPath, RecordedPathsAreRelativeInsideTheWorkingDirectory) {
+  const std::string cwd = std::filesystem::current_path().string();
+  EXPECT_EQ(cli::recorded_path(cwd + "/weights/../weights/x.pt"), "weights/x.pt");
+  EXPECT_EQ(cli::recorded_path("weights/x.pt"), "weights/x.pt");
+  const std::string outside = std::filesystem::path(cwd).parent_path().string() + "/elsewhere/x.pt";
+  EXPECT_EQ(cli::recorded_path(outside), outside);
+}
+
 }  // namespace
 }  // namespace higs

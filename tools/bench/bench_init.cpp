@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
     std::vector<Point> points;
     const auto write_json = [&](const higs::Json& summary) {
       if (json_file.empty()) return;
-      higs::Json j = {{"threads", torch::get_num_threads()}, {"decoder", decoder_path},
+      higs::Json j = {{"threads", torch::get_num_threads()}, {"decoder", higs::cli::recorded_path(decoder_path)},
                       {"frames", frames_n}, {"points", higs::Json::array()}};
       for (const auto& p : points) {
         j["points"].push_back({{"scene", p.scene}, {"variant", p.variant}, {"synthetic", p.synthetic},

@@ -233,7 +233,7 @@ int main(int argc, char** argv) {
       if (o.json_file.empty()) return;
       higs::Json j = {{"threads", torch::get_num_threads()}, {"frames", o.frames},
                       {"higs_epochs", o.higs_epochs},        {"mlp_epochs", o.mlp_epochs}, {"init", o.init},
-                      {"decoder", o.decoder},                {"rows", higs::Json::array()}};
+                      {"decoder", higs::cli::recorded_path(o.decoder)},                {"rows", higs::Json::array()}};
       for (const auto& r : rows) j["rows"].push_back(r.to_json());
       if (!summary.is_null()) j["summary"] = summary;
       higs::write_file_atomic(o.json_file, j.dump(2) + "\n");

@@ -51,7 +51,7 @@ void run_train_encoder(const AppState& state, const TrainEncoderOptions& o) {
     Json sidecar = sidecar_header("sdf_encoder_l" + std::to_string(l + 1), path);
     sidecar.update({
         {"level", l},
-        {"decoder", {{"file", decoder_path}, {"content_hash", module_content_hash(*decoder)}}},
+        {"decoder", {{"file", recorded_path(decoder_path)}, {"content_hash", module_content_hash(*decoder)}}},
         {"data", {{"kind", "synthetic rooms (core/dataset_synth.h)"},
                   {"train_seeds", config.seeds_json()},
                   {"evaluation_seeds", "0..99 (never used for training)"},

@@ -31,6 +31,17 @@ std::string default_weights_path(const std::string& file) {
   return path.string();
 }
 
+std::string recorded_path(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path abs = fs::absolute(path, ec).lexically_normal();
+  const fs::path cwd = fs::current_path(ec);
+  if (ec) return path;
+  const fs::path rel = abs.lexically_relative(cwd);
+  if (rel.empty() || *rel.begin() == "..") return path;
+  return rel.string();
+}
+
 std::vector<SdfEncoder> load_sdf_encoders(const std::string& dir, size_t levels) {
   std::vector<SdfEncoder> encoders;
   for (size_t l = 0; l < levels; ++l) {

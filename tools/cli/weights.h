@@ -13,6 +13,11 @@ namespace higs::cli {
 // naming the place looked at and how to point elsewhere when it is missing.
 std::string default_weights_path(const std::string& file);
 
+// `path` as it should be recorded in sidecars and result files: relative to
+// the working directory when it lies inside it (e.g. "weights/x.pt"), else
+// unchanged, so that records do not carry one machine's folders.
+std::string recorded_path(const std::string& path);
+
 // The SDF initialisation encoders of a `levels`-level grid:
 // DIR/sdf_encoder_l1.pt (coarse) .. l<levels>.pt, or the shipped ones when
 // `dir` is empty.
