@@ -1,24 +1,67 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# main() for every test: the executables' process settings, then the tests.
-add_library(higs_test_main STATIC ${CMAKE_CURRENT_SOURCE_DIR}/test_main.cpp)
-target_link_libraries(higs_test_main PUBLIC higs_core GTest::gtest)
-higs_target_defaults(higs_test_main)
+# Test support: main() with the executables' process settings, plus the
+# header-only fixtures (support/*.h).
+add_library(higs_test_support STATIC)
+higs_target_sources(higs_test_support PLAIN support/test_main.cpp)
+target_include_directories(higs_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(higs_test_support PUBLIC higs_core GTest::gtest)
+target_compile_definitions(higs_test_support PUBLIC
+  HIGS_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  HIGS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+higs_target_defaults(higs_test_support)
 
-# One test executable per test file: tests/<lib>/<name>_test.cpp -> test_<lib>_<name>.
-file(GLOB_RECURSE test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-foreach(src ${test_sources})
-  file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
-  get_filename_component(dir ${rel} DIRECTORY)
-  get_filename_component(name ${src} NAME_WE)
-  string(REGEX REPLACE "_test$" "" name ${name})
-  set(target test_${dir}_${name})
-  higs_add_executable(${target} ${src})
-  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${target} PRIVATE higs_cli higs_test_main GTest::gtest)
-  target_compile_definitions(${target} PRIVATE
-    HIGS_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-    HIGS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 120)
-endforeach()
+# One test executable per library: tests/<lib>/... -> test_<lib>. Each test
+# still runs in its own process under CTest (gtest_discover_tests).
+function(higs_add_test_executable name link)
+  higs_add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE ${link} higs_test_support)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120)
+endfunction()
+
+higs_add_test_executable(test_core higs_core
+  SOURCES
+    core/base/runtime_test.cpp
+    core/geometry/lie_test.cpp
+    core/sensor/camera_test.cpp
+    core/mesh/marching_cubes_test.cpp core/mesh/mesh_metrics_test.cpp
+    core/io/image_io_test.cpp core/io/npy_io_test.cpp core/io/ply_io_test.cpp
+    core/grid/grid_query_test.cpp core/grid/hierarchical_grid_test.cpp
+    core/map/map_file_test.cpp
+    core/viz/mesh_render_test.cpp core/viz/sdf_slice_test.cpp
+    core/synth/lidar_test.cpp core/synth/render_test.cpp core/synth/scene_test.cpp core/synth/semantics_test.cpp
+    core/data/kitti_test.cpp core/data/open_dataset_test.cpp core/data/replica_test.cpp
+    core/data/scannet_test.cpp core/data/seven_scenes_test.cpp core/data/synth_dataset_test.cpp
+    core/data/synth_folder_test.cpp core/data/tum_test.cpp
+  PLAIN
+    core/base/config_test.cpp
+    core/geometry/trajectory_metrics_test.cpp core/geometry/trajectory_test.cpp
+    core/viz/line_plot_test.cpp
+    core/synth/odometry_test.cpp core/synth/referring_test.cpp)
+
+higs_add_test_executable(test_models higs_models
+  SOURCES
+    models/baselines/isdf_mlp_test.cpp
+    models/encoders/sdf_encoder_test.cpp
+    models/export/torchscript_export_test.cpp)
+
+higs_add_test_executable(test_slam higs_slam
+  SOURCES
+    slam/sdf/sdf_fit_test.cpp slam/sdf/sdf_loss_test.cpp slam/sdf/sdf_sampling_test.cpp
+    slam/mapping/grid_builder_test.cpp slam/mapping/local_mapper_test.cpp
+    slam/mapping/sdf_encoder_init_test.cpp
+    slam/baselines/mlp_mapper_test.cpp slam/baselines/tsdf_fusion_test.cpp)
+
+higs_add_test_executable(test_train higs_train
+  SOURCES
+    train/decoder/decoder_training_test.cpp train/encoder/encoder_training_test.cpp)
+
+# End-to-end: runs the executables and checks what they write.
+higs_add_test_executable(test_integration higs_cli
+  SOURCES
+    integration/configs_test.cpp integration/export_cli_test.cpp integration/map_cli_test.cpp
+    integration/render_cli_test.cpp integration/sdf_cli_test.cpp integration/synth_cli_test.cpp
+  PLAIN
+    integration/cli_test.cpp)
+add_dependencies(test_integration higs_infer higs_train_exe)

@@ -1,32 +1,28 @@
-# Executables: one main() per file, built into build/bin.
-file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-add_library(higs_cli STATIC ${cli_sources})
+# higs_cli: the executables' shared command code. Sub-folders: common
+# (application frame, weights lookup, sidecars, map input), infer (the
+# higs_infer subcommands), train (the higs_train subcommands).
+add_library(higs_cli STATIC)
+higs_target_sources(higs_cli
+  SOURCES
+    cli/common/app.cpp cli/common/sdf_map_input.cpp cli/common/weights.cpp
+    cli/infer/cmd_eval.cpp cli/infer/cmd_export.cpp cli/infer/cmd_map.cpp cli/infer/cmd_mesh.cpp
+    cli/infer/cmd_query.cpp cli/infer/cmd_render.cpp cli/infer/cmd_synth.cpp
+    cli/train/cmd_train_decoder.cpp cli/train/cmd_train_encoder.cpp
+  PLAIN
+    cli/common/commands.cpp cli/common/sidecar.cpp)
 target_include_directories(higs_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(higs_cli PUBLIC higs_core CLI11::CLI11)
-foreach(lib higs_models higs_slam higs_train)
-  if(TARGET ${lib})
-    target_link_libraries(higs_cli PUBLIC ${lib})
-  endif()
-endforeach()
+target_link_libraries(higs_cli PUBLIC higs_train CLI11::CLI11)
 higs_target_defaults(higs_cli)
 
 # The training library is called higs_train too (src/train), so that
 # executable's target is higs_train_exe; the binary is still build/bin/higs_train.
-foreach(app higs_infer higs_train)
-  set(target ${app})
-  if(TARGET ${app})
-    set(target ${app}_exe)
-  endif()
-  higs_add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/${app}.cpp)
-  set_target_properties(${target} PROPERTIES OUTPUT_NAME ${app})
+higs_add_executable(higs_infer PLAIN higs_infer.cpp)
+higs_add_executable(higs_train_exe PLAIN higs_train.cpp)
+set_target_properties(higs_train_exe PROPERTIES OUTPUT_NAME higs_train)
+foreach(target higs_infer higs_train_exe)
   target_link_libraries(${target} PRIVATE higs_cli)
 endforeach()
 
 if(HIGS_BUILD_BENCH)
-  file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_*.cpp)
-  foreach(src ${bench_sources})
-    get_filename_component(name ${src} NAME_WE)
-    higs_add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE higs_cli)
-  endforeach()
+  add_subdirectory(bench)
 endif()

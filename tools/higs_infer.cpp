@@ -1,6 +1,6 @@
 // higs_infer: mapping, SLAM, querying and evaluation on scenes.
-#include "cli/app.h"
-#include "cli/commands.h"
+#include "cli/common/app.h"
+#include "cli/common/commands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"HIGS: hierarchical implicit grids for joint geometric and semantic 3D mapping"};

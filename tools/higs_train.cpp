@@ -1,6 +1,6 @@
 // higs_train: pre-training of decoders, encoders and the grounding network.
-#include "cli/app.h"
-#include "cli/commands.h"
+#include "cli/common/app.h"
+#include "cli/common/commands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"HIGS training: decoders, encoders and the grounding network"};

@@ -1,7 +1,7 @@
 // The executables' common options, run as a user would run them.
 #include <gtest/gtest.h>
 
-#include "test_util.h"
+#include "support/test_util.h"
 
 namespace higs {
 namespace {

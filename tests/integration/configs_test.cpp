@@ -2,10 +2,10 @@
 // keys would be errors) and hold the documented defaults.
 #include <gtest/gtest.h>
 
-#include "core/config.h"
-#include "slam/sdf_map_run.h"
-#include "train/decoder_training.h"
-#include "train/encoder_training.h"
+#include "core/base/config.h"
+#include "slam/mapping/sdf_map_run.h"
+#include "train/decoder/decoder_training.h"
+#include "train/encoder/encoder_training.h"
 
 namespace higs {
 namespace {

@@ -6,9 +6,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/file_util.h"
-#include "models/sdf_fixtures.h"
-#include "test_util.h"
+#include "core/base/file_util.h"
+#include "support/sdf_fixtures.h"
+#include "support/test_util.h"
 
 namespace higs {
 namespace {

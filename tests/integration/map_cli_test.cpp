@@ -6,12 +6,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <filesystem>
 
-#include "cli/weights.h"
-#include "core/config.h"
-#include "core/ply_io.h"
-#include "models/sdf_decoder.h"
-#include "models/sdf_map_io.h"
-#include "test_util.h"
+#include "cli/common/weights.h"
+#include "core/base/config.h"
+#include "core/io/ply_io.h"
+#include "models/decoders/sdf_decoder.h"
+#include "models/fields/sdf_map_io.h"
+#include "support/test_util.h"
 
 namespace higs {
 namespace {

@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
-#include "core/ply_io.h"
-#include "mesh_fixtures.h"
-#include "test_util.h"
+#include "core/io/ply_io.h"
+#include "support/mesh_fixtures.h"
+#include "support/test_util.h"
 
 namespace higs {
 namespace {

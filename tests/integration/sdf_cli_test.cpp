@@ -5,12 +5,12 @@
 
 #include <fstream>
 
-#include "core/config.h"
-#include "core/file_util.h"
-#include "core/npy_io.h"
-#include "core/ply_io.h"
-#include "models/sdf_fixtures.h"
-#include "test_util.h"
+#include "core/base/config.h"
+#include "core/base/file_util.h"
+#include "core/io/npy_io.h"
+#include "core/io/ply_io.h"
+#include "support/sdf_fixtures.h"
+#include "support/test_util.h"
 
 namespace higs {
 namespace {

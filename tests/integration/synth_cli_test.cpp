@@ -6,11 +6,11 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "core/config.h"
-#include "core/dataset_synth.h"
-#include "core/dataset_synth_folder.h"
-#include "core/dataset_util.h"
-#include "test_util.h"
+#include "core/base/config.h"
+#include "core/data/synth_dataset.h"
+#include "core/data/synth_folder.h"
+#include "core/data/dataset_util.h"
+#include "support/test_util.h"
 
 namespace higs {
 namespace {

@@ -22,21 +22,21 @@
 #include <memory>
 #include <set>
 
-#include "cli/weights.h"
-#include "core/dataset_open.h"
-#include "core/dataset_synth.h"
-#include "core/file_util.h"
-#include "core/line_plot.h"
-#include "core/mesh_metrics.h"
-#include "core/runtime.h"
-#include "core/stopwatch.h"
-#include "models/sdf_decoder.h"
-#include "models/sdf_encoder.h"
-#include "slam/grid_builder.h"
-#include "slam/local_mapper.h"
-#include "slam/observed_grid.h"
-#include "slam/observed_mesh.h"
-#include "slam/tsdf_fusion.h"
+#include "cli/common/weights.h"
+#include "core/data/open_dataset.h"
+#include "core/data/synth_dataset.h"
+#include "core/base/file_util.h"
+#include "core/viz/line_plot.h"
+#include "core/mesh/mesh_metrics.h"
+#include "core/base/runtime.h"
+#include "core/base/stopwatch.h"
+#include "models/decoders/sdf_decoder.h"
+#include "models/encoders/sdf_encoder.h"
+#include "slam/mapping/grid_builder.h"
+#include "slam/mapping/local_mapper.h"
+#include "slam/mapping/observed_grid.h"
+#include "slam/mapping/observed_mesh.h"
+#include "slam/baselines/tsdf_fusion.h"
 
 namespace {
 

@@ -20,22 +20,22 @@
 #include <map>
 #include <memory>
 
-#include "cli/weights.h"
-#include "core/runtime.h"
-#include "core/dataset_replica.h"
-#include "core/dataset_synth.h"
-#include "core/file_util.h"
-#include "core/image_write.h"
-#include "core/mesh_metrics.h"
-#include "core/mesh_render.h"
-#include "core/ply_io.h"
-#include "core/sdf_slice.h"
-#include "core/stopwatch.h"
-#include "models/sdf_decoder.h"
-#include "slam/local_mapper.h"
-#include "slam/mlp_mapper.h"
-#include "slam/observed_mesh.h"
-#include "slam/tsdf_fusion.h"
+#include "cli/common/weights.h"
+#include "core/base/runtime.h"
+#include "core/data/replica.h"
+#include "core/data/synth_dataset.h"
+#include "core/base/file_util.h"
+#include "core/viz/image_write.h"
+#include "core/mesh/mesh_metrics.h"
+#include "core/viz/mesh_render.h"
+#include "core/io/ply_io.h"
+#include "core/viz/sdf_slice.h"
+#include "core/base/stopwatch.h"
+#include "models/decoders/sdf_decoder.h"
+#include "slam/mapping/local_mapper.h"
+#include "slam/baselines/mlp_mapper.h"
+#include "slam/mapping/observed_mesh.h"
+#include "slam/baselines/tsdf_fusion.h"
 
 namespace {
 

@@ -8,10 +8,10 @@
 #include <cstdio>
 #include <fstream>
 
-#include "core/runtime.h"
-#include "core/marching_cubes.h"
-#include "core/mesh_metrics.h"
-#include "core/stopwatch.h"
+#include "core/base/runtime.h"
+#include "core/mesh/marching_cubes.h"
+#include "core/mesh/mesh_metrics.h"
+#include "core/base/stopwatch.h"
 
 namespace {
 

@@ -24,11 +24,11 @@
 #include <unistd.h>
 #include <vector>
 
-#include "core/runtime.h"
-#include "core/config.h"
-#include "core/grid_query.h"
-#include "core/grid_query_reference.h"
-#include "core/hierarchical_grid.h"
+#include "core/base/runtime.h"
+#include "core/base/config.h"
+#include "core/grid/grid_query.h"
+#include "core/grid/grid_query_reference.h"
+#include "core/grid/hierarchical_grid.h"
 
 namespace {
 

@@ -11,12 +11,12 @@
 #include <cstdio>
 #include <fstream>
 
-#include "cli/app.h"
-#include "core/synth_lidar.h"
-#include "core/synth_outdoor.h"
-#include "core/synth_render.h"
-#include "core/synth_scene.h"
-#include "core/synth_trajectory.h"
+#include "cli/common/app.h"
+#include "core/synth/lidar.h"
+#include "core/synth/outdoor.h"
+#include "core/synth/render.h"
+#include "core/synth/scene.h"
+#include "core/synth/trajectory.h"
 
 namespace {
 

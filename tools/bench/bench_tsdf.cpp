@@ -8,18 +8,18 @@
 #include <cmath>
 #include <cstdio>
 
-#include "core/runtime.h"
-#include "core/dataset_synth.h"
-#include "core/eigen_bridge.h"
-#include "core/file_util.h"
-#include "core/image_write.h"
-#include "core/mesh_metrics.h"
-#include "core/mesh_render.h"
-#include "core/ply_io.h"
-#include "core/sdf_slice.h"
-#include "core/stopwatch.h"
-#include "core/synth_sdf.h"
-#include "slam/tsdf_fusion.h"
+#include "core/base/runtime.h"
+#include "core/data/synth_dataset.h"
+#include "core/geometry/eigen_bridge.h"
+#include "core/base/file_util.h"
+#include "core/viz/image_write.h"
+#include "core/mesh/mesh_metrics.h"
+#include "core/viz/mesh_render.h"
+#include "core/io/ply_io.h"
+#include "core/viz/sdf_slice.h"
+#include "core/base/stopwatch.h"
+#include "core/synth/sdf.h"
+#include "slam/baselines/tsdf_fusion.h"
 
 namespace {
 

@@ -1,0 +1,34 @@
+#include "core/base/runtime.h"
+
+#include <ATen/Parallel.h>
+
+#include <thread>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
+namespace higs {
+
+bool configure_allocator() {
+#if defined(__GLIBC__)
+  static const bool ok = [] {
+    constexpr int kMmapThreshold = 32 << 20;  // glibc's maximum on 64-bit
+    constexpr int kTrimThreshold = 1 << 30;   // keep up to 1 GiB of freed heap
+    constexpr int kTopPad = 64 << 20;         // grow the heap in 64 MiB steps
+    return mallopt(M_MMAP_THRESHOLD, kMmapThreshold) == 1 &&
+           mallopt(M_TRIM_THRESHOLD, kTrimThreshold) == 1 && mallopt(M_TOP_PAD, kTopPad) == 1;
+  }();
+  return ok;
+#else
+  return false;
+#endif
+}
+
+int configure_threads(int threads) {
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  at::set_num_threads(threads > 0 ? threads : cores);
+  return at::get_num_threads();
+}
+
+}  // namespace higs

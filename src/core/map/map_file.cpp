@@ -1,0 +1,195 @@
+#include "core/map/map_file.h"
+
+#include <chrono>
+#include <ctime>
+#include <sstream>
+
+#include "core/base/error.h"
+#include "core/base/file_util.h"
+#include "core/base/version.h"
+
+namespace higs {
+namespace {
+
+constexpr const char* kFormatName = "higs-map";
+
+std::string tensor_key(size_t submap, const std::string& grid, int level, const char* what) {
+  return "s" + std::to_string(submap) + "." + grid + ".l" + std::to_string(level) + "." + what;
+}
+
+std::string utc_now() {
+  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+Json pose_to_json(const Eigen::Matrix4d& T) {
+  Json a = Json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) a.push_back(T(r, c));
+  return a;
+}
+
+Eigen::Matrix4d pose_from_json(const Json& a, const std::string& where) {
+  if (!a.is_array() || a.size() != 16) throw Error(where + ": T_world_submap needs 16 numbers");
+  Eigen::Matrix4d T;
+  for (int i = 0; i < 16; ++i) {
+    if (!a[i].is_number()) throw Error(where + ": T_world_submap holds a non-number");
+    T(i / 4, i % 4) = a[i].get<double>();
+  }
+  if (!T.allFinite()) throw Error(where + ": T_world_submap is not finite");
+  return T;
+}
+
+void fnv1a(uint64_t& h, const void* data, size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < n; ++i) {
+    h ^= p[i];
+    h *= 1099511628211ull;
+  }
+}
+
+HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& meta,
+                         const std::string& where, torch::Device device);
+
+}  // namespace
+
+void save_map(const std::string& path, const HigsMap& map) {
+  Json meta = {{"format", kFormatName},
+               {"format_version", kMapFormatVersion},
+               {"created", {{"by", std::string("higs ") + version() + " (" + git_hash() + ")"},
+                            {"utc", utc_now()}}},
+               {"info", map.info}};
+  torch::serialize::OutputArchive archive;
+  Json submaps = Json::array();
+  for (size_t s = 0; s < map.submaps.size(); ++s) {
+    const Submap& sub = map.submaps[s];
+    Json grids = Json::object();
+    for (const auto& [name, grid] : sub.grids) {
+      TORCH_CHECK(!grid.is_empty(), "save_map: grid '", name, "' of submap ", s, " is empty");
+      grids[name] = grid->spec().to_json();
+      for (int l = 0; l < grid->num_levels(); ++l) {
+        archive.write(tensor_key(s, name, l, "features"),
+                      grid->level_features(l).detach().to(torch::kCPU).contiguous());
+        if (grid->spec().levels[l].sparse) {
+          archive.write(tensor_key(s, name, l, "index"),
+                        grid->level_index(l).to(torch::kCPU).contiguous(), /*is_buffer=*/true);
+        }
+      }
+    }
+    submaps.push_back({{"T_world_submap", pose_to_json(sub.T_world_submap)}, {"grids", grids}});
+  }
+  meta["submaps"] = submaps;
+  Json decoders = Json::array();
+  for (const auto& d : map.decoders) decoders.push_back({{"name", d.name}, {"content_hash", d.content_hash}});
+  meta["decoders"] = decoders;
+  archive.write("meta", c10::IValue(meta.dump()));
+
+  std::ostringstream bytes;
+  archive.save_to(bytes);
+  write_file_atomic(path, bytes.str());
+}
+
+HigsMap load_map(const std::string& path, torch::Device device) {
+  const std::string bytes = read_file(path);
+  const std::string where = "map file '" + path + "'";
+  if (bytes.size() < 4 || bytes.compare(0, 2, "PK") != 0) {
+    throw Error(where + " is not a .higs map (no archive header)");
+  }
+  torch::serialize::InputArchive archive;
+  Json meta;
+  try {
+    archive.load_from(bytes.data(), bytes.size());
+    c10::IValue text;
+    archive.read("meta", text);
+    meta = Json::parse(text.toStringRef());
+  } catch (const c10::Error& e) {
+    throw Error(where + " is truncated or corrupt: " + e.what_without_backtrace());
+  } catch (const Json::exception& e) {
+    throw Error(where + " has an unreadable metadata record: " + e.what());
+  }
+  if (meta.value("format", std::string()) != kFormatName) throw Error(where + " is not a .higs map");
+  const int version = meta.value("format_version", -1);
+  if (version != kMapFormatVersion) {
+    throw Error(where + " has format version " + std::to_string(version) + "; this build reads version " +
+                std::to_string(kMapFormatVersion));
+  }
+
+  try {
+    return map_from_archive(archive, meta, where, device);
+  } catch (const Json::exception& e) {
+    throw Error(where + " has a malformed metadata record: " + e.what());
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    throw Error(msg.rfind(where, 0) == 0 ? msg : where + ": " + msg);
+  }
+}
+
+namespace {
+HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& meta,
+                         const std::string& where, torch::Device device) {
+  HigsMap map;
+  map.info = meta.value("info", Json::object());
+  for (const auto& d : meta.value("decoders", Json::array())) {
+    map.decoders.push_back({d.at("name").get<std::string>(), d.at("content_hash").get<std::string>()});
+  }
+  const Json submaps = meta.value("submaps", Json::array());
+  for (size_t s = 0; s < submaps.size(); ++s) {
+    const std::string sub_where = where + " submap " + std::to_string(s);
+    Submap sub;
+    sub.T_world_submap = pose_from_json(submaps[s].at("T_world_submap"), sub_where);
+    for (const auto& [name, spec_json] : submaps[s].at("grids").items()) {
+      const GridSpec spec = GridSpec::from_json(spec_json, "submaps." + std::to_string(s) + ".grids." + name);
+      HierarchicalGrid grid(spec, GridInitConfig{"zeros", 0.0, "zeros", 0.0});
+      for (int l = 0; l < spec.num_levels(); ++l) {
+        torch::Tensor features, index;
+        try {
+          archive.read(tensor_key(s, name, l, "features"), features);
+          if (spec.levels[l].sparse) archive.read(tensor_key(s, name, l, "index"), index, true);
+          grid->set_level(l, features, index);
+        } catch (const c10::Error& e) {
+          throw Error(sub_where + " grid '" + name + "' level " + std::to_string(l) + ": " +
+                      e.what_without_backtrace());
+        }
+      }
+      grid->to(device);
+      sub.grids.emplace(name, grid);
+    }
+    map.submaps.push_back(std::move(sub));
+  }
+  return map;
+}
+}  // namespace
+
+std::string module_content_hash(const torch::nn::Module& module) {
+  uint64_t h = 1469598103934665603ull;
+  auto add = [&h](const std::string& name, const torch::Tensor& t) {
+    fnv1a(h, name.data(), name.size());
+    const torch::Tensor c = t.detach().to(torch::kCPU).contiguous();
+    const std::string meta = std::string(c10::toString(c.scalar_type())) + c10::str(c.sizes());
+    fnv1a(h, meta.data(), meta.size());
+    fnv1a(h, c.data_ptr(), c.numel() * c.element_size());
+  };
+  for (const auto& p : module.named_parameters(/*recurse=*/true)) add(p.key(), p.value());
+  for (const auto& b : module.named_buffers(/*recurse=*/true)) add(b.key(), b.value());
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
+  return std::string("fnv1a64:") + buf;
+}
+
+void check_decoder_hash(const HigsMap& map, const std::string& name,
+                        const torch::nn::Module& module, const std::string& map_path) {
+  const std::string have = module_content_hash(module);
+  for (const auto& d : map.decoders) {
+    if (d.name != name) continue;
+    if (d.content_hash == have) return;
+    throw Error("map file '" + map_path + "' was built with decoder '" + name + "' " + d.content_hash +
+                ", but the loaded decoder is " + have);
+  }
+  throw Error("map file '" + map_path + "' does not record a decoder named '" + name + "'");
+}
+
+}  // namespace higs

@@ -1,0 +1,214 @@
+#include "models/export/torchscript_export.h"
+
+#include <sstream>
+
+#include "core/base/error.h"
+#include "core/base/file_util.h"
+
+namespace higs {
+namespace {
+
+// A CPU copy that shares nothing with the live module and builds no graph.
+torch::Tensor frozen_copy(const torch::Tensor& t) {
+  return t.detach().to(torch::kCPU).clone().contiguous();
+}
+
+// Trilinear interpolation of one level (Eq. 1), written as the slow
+// reference of the fused op (core/grid_query_reference.cpp): the 8 corners
+// one after the other, corner bit 2 = +x, bit 1 = +y, bit 0 = +z, summed in
+// the same order. `p` holds in-bounds points (outside rows moved to
+// bounds_min and masked by `inside`); the cell index is detached so the
+// point gradient flows through the weights only, as in the fused backward.
+// Division by a [3] tensor keeps true division (ATen would turn a scalar
+// divisor into a reciprocal multiply and move points on cell faces).
+constexpr const char* kLevelSource = R"JIT(
+def _level(self, p: Tensor, inside: Tensor, F: Tensor, Q: Tensor, voxel: Tensor,
+           last_cell: Tensor, sx: int, sy: int, sparse: bool) -> Tensor:
+    n = p.size(0)
+    out = torch.zeros([n, F.size(1)], dtype=F.dtype, device=F.device)
+    if F.size(0) == 0 or n == 0:
+        return out
+    u = (p - self.bounds_min) / voxel
+    cell = torch.minimum(torch.maximum(torch.floor(u), torch.zeros_like(u)), last_cell).detach()
+    t = u - cell
+    i0 = cell.long()
+    base = i0[:, 0] * sx + i0[:, 1] * sy + i0[:, 2]
+    q = Q.reshape([-1])
+    for k in range(8):
+        bx = (k >> 2) & 1
+        by = (k >> 1) & 1
+        bz = k & 1
+        wx = t[:, 0] if bx == 1 else 1 - t[:, 0]
+        wy = t[:, 1] if by == 1 else 1 - t[:, 1]
+        wz = t[:, 2] if bz == 1 else 1 - t[:, 2]
+        w = wx * wy * wz
+        rows = base + (bx * sx + by * sy + bz)
+        if sparse:
+            rows = q.index_select(0, rows).long()
+        valid = inside & (rows >= 0)
+        gathered = F.index_select(0, rows.clamp_min(0))
+        out = out + gathered * (w * valid.to(w.dtype)).unsqueeze(1)
+    return out
+)JIT";
+
+// Same transform as SdfField::to_submap, in the points' dtype.
+constexpr const char* kToSubmapSource = R"JIT(
+def to_submap(self, points: Tensor) -> Tensor:
+    assert points.dim() == 2 and points.size(1) == 3, "HigsSdfMap: points must be [N,3]"
+    return torch.addmm(self.t_submap_world.to(points.dtype), points,
+                       self.R_submap_world.to(points.dtype).t())
+)JIT";
+
+constexpr const char* kForwardSource = R"JIT(
+def forward(self, points: Tensor) -> Tensor:
+    return self.decoder.forward(self.features(points))
+
+def sdf_and_gradient(self, points: Tensor) -> Tuple[Tensor, Tensor]:
+    x = points.detach().clone().requires_grad_(True)
+    sdf = self.forward(x)
+    grads = torch.autograd.grad([sdf.sum()], [x])
+    g = grads[0]
+    assert g is not None, "HigsSdfMap.sdf_and_gradient: call with grad mode enabled"
+    return sdf.detach(), g
+)JIT";
+
+std::string level_name(int l, const char* what) {
+  return "level" + std::to_string(l) + "_" + what;
+}
+
+// The generated body of features(): one _level call per level, constants
+// (strides, sparsity, disabled levels) written into the source.
+std::string features_source(const HierarchicalGridImpl& grid) {
+  const GridSpec& spec = grid.spec();
+  std::ostringstream s;
+  s << "def features(self, points: Tensor) -> Tensor:\n"
+    << "    p = self.to_submap(points).to(self.bounds_min.dtype)\n"
+    << "    inside = ((p >= self.bounds_min) & (p <= self.bounds_max)).all(1)\n"
+    << "    p = torch.where(inside.unsqueeze(1), p, self.bounds_min)\n";
+  for (int l = 0; l < spec.num_levels(); ++l) {
+    const auto r = spec.resolution(l);
+    const LevelSpec& ls = spec.levels[l];
+    s << "    f" << l << " = ";
+    if (!grid.level_enabled(l)) {
+      s << "torch.zeros([p.size(0), " << ls.feature_dim
+        << "], dtype=p.dtype, device=p.device)\n";
+      continue;
+    }
+    s << "self._level(p, inside, self." << level_name(l, "features") << ", self."
+      << level_name(l, "index") << ", self." << level_name(l, "voxel") << ", self."
+      << level_name(l, "last_cell") << ", " << r[1] * r[2] << ", " << r[2] << ", "
+      << (ls.sparse ? "True" : "False") << ")\n";
+  }
+  s << "    return torch.cat([";
+  for (int l = 0; l < spec.num_levels(); ++l) s << (l ? ", f" : "f") << l;
+  s << "], 1)\n";
+  return s.str();
+}
+
+std::string decoder_source(const SdfDecoderImpl& decoder) {
+  const SdfDecoderConfig& c = decoder.config();
+  std::ostringstream s;
+  s.precision(17);
+  s << "def forward(self, features: Tensor) -> Tensor:\n"
+    << "    assert features.dim() == 2 and features.size(1) == " << c.input_dim
+    << ", \"HigsSdfDecoder: features must be [N, " << c.input_dim << "]\"\n"
+    << "    x = features\n";
+  const size_t n = decoder.layers().size();
+  for (size_t i = 0; i < n; ++i) {
+    s << "    x = torch.addmm(self.linear" << i << "_bias, x, self.linear" << i
+      << "_weight.t())\n";
+    if (i + 1 == n) break;
+    if (c.activation == "relu") {
+      s << "    x = torch.relu(x)\n";
+    } else {
+      // torch::softplus(x, beta) with its default threshold 20, spelled out
+      // (aten::softplus has no name both TorchScript front ends resolve);
+      // the clamp keeps exp finite so the unused branch has no NaN gradient.
+      s << "    z = x * " << c.softplus_beta << "\n"
+        << "    x = torch.where(z > 20.0, x, torch.log1p(torch.exp(torch.clamp(z, max=20.0))) / "
+        << c.softplus_beta << ")\n";
+    }
+  }
+  s << "    return x.squeeze(1)\n";
+  return s.str();
+}
+
+torch::Tensor vec3(const Eigen::Vector3d& v, torch::Dtype dtype) {
+  return torch::tensor({v.x(), v.y(), v.z()}, torch::kFloat64).to(dtype);
+}
+
+void save_module(const torch::jit::Module& module, const std::string& path) {
+  std::ostringstream bytes;
+  try {
+    module.save(bytes);
+  } catch (const c10::Error& e) {
+    throw Error("cannot serialise TorchScript module for '" + path +
+                "': " + e.what_without_backtrace());
+  }
+  write_file_atomic(path, bytes.str());
+}
+
+}  // namespace
+
+torch::jit::Module make_torchscript_decoder(SdfDecoder& decoder) {
+  torch::jit::Module m(c10::QualifiedName("__torch__.higs.HigsSdfDecoder"));
+  const auto& layers = decoder->layers();
+  for (size_t i = 0; i < layers.size(); ++i) {
+    const std::string p = "linear" + std::to_string(i);
+    m.register_parameter(p + "_weight", frozen_copy(layers[i]->weight), false);
+    m.register_parameter(p + "_bias", frozen_copy(layers[i]->bias), false);
+  }
+  m.register_attribute("config", c10::StringType::get(),
+                       c10::IValue(decoder->config().to_json().dump()));
+  m.define(decoder_source(*decoder));
+  return m;
+}
+
+torch::jit::Module make_torchscript_map(const SdfMap& map) {
+  if (!map.field) throw Error("make_torchscript_map: the map has no SDF field");
+  SdfField field = map.field;  // the holder's non-const accessors; same module
+  HierarchicalGridImpl& grid = *field->grid();
+  const GridSpec& spec = grid.spec();
+  const torch::Dtype dtype = grid.level_features(0).scalar_type();
+  torch::jit::Module m(c10::QualifiedName("__torch__.higs.HigsSdfMap"));
+
+  const Eigen::Matrix4d T = field->T_world_submap().inverse();
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.topLeftCorner<3, 3>();
+  m.register_buffer("R_submap_world",
+                    torch::from_blob(const_cast<double*>(R.data()), {3, 3}, torch::kFloat64)
+                        .to(torch::kFloat32));
+  m.register_buffer("t_submap_world", vec3(T.topRightCorner<3, 1>(), torch::kFloat32));
+  m.register_buffer("bounds_min", vec3(spec.bounds_min, dtype));
+  m.register_buffer("bounds_max", vec3(spec.bounds_max, dtype));
+  for (int l = 0; l < spec.num_levels(); ++l) {
+    const auto r = spec.resolution(l);
+    const LevelSpec& ls = spec.levels[l];
+    m.register_parameter(level_name(l, "features"), frozen_copy(grid.level_features(l)), false);
+    m.register_buffer(level_name(l, "index"), ls.sparse ? frozen_copy(grid.level_index(l))
+                                                        : torch::zeros({0}, torch::kInt32));
+    m.register_buffer(level_name(l, "voxel"), torch::full({3}, ls.voxel_size_m, dtype));
+    m.register_buffer(level_name(l, "last_cell"),
+                      torch::tensor({double(r[0] - 2), double(r[1] - 2), double(r[2] - 2)},
+                                    torch::kFloat64)
+                          .to(dtype));
+  }
+  m.register_module("decoder", make_torchscript_decoder(field->decoder()));
+  m.register_attribute("grid_spec", c10::StringType::get(), c10::IValue(spec.to_json().dump()));
+  m.register_attribute("info", c10::StringType::get(), c10::IValue(map.info.dump()));
+  // Callees first: define() compiles against the methods defined so far.
+  m.define(kLevelSource);
+  m.define(kToSubmapSource);
+  m.define(features_source(grid));
+  m.define(kForwardSource);
+  return m;
+}
+
+void export_sdf_decoder(SdfDecoder& decoder, const std::string& path) {
+  save_module(make_torchscript_decoder(decoder), path);
+}
+
+void export_sdf_map(const SdfMap& map, const std::string& path) {
+  save_module(make_torchscript_map(map), path);
+}
+
+}  // namespace higs

@@ -1,0 +1,164 @@
+#include "slam/mapping/local_mapper.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "core/base/error.h"
+#include "core/base/stopwatch.h"
+#include "slam/mapping/observed_grid.h"
+#include "slam/mapping/sdf_encoder_init.h"
+
+namespace higs {
+
+LocalMappingConfig LocalMappingConfig::from_json(const Json& j, const std::string& path) {
+  LocalMappingConfig c;
+  ConfigReader r(j, path);
+  c.read(r);
+  r.get("learning_rate", c.learning_rate);
+  r.get("coarse_only_epochs", c.coarse_only_epochs);
+  r.get("observed_voxel_m", c.observed_voxel_m);
+  r.get("initialisation", c.initialisation);
+  r.get("decoder_learning_rate", c.decoder_learning_rate);
+  r.section("grid", c.grid);
+  r.section("init", c.init);
+  r.finish();
+  c.validate(path);
+  return c;
+}
+
+Json LocalMappingConfig::to_json() const {
+  Json j = {{"learning_rate", learning_rate},
+            {"coarse_only_epochs", coarse_only_epochs},
+            {"observed_voxel_m", observed_voxel_m},
+            {"initialisation", initialisation},
+            {"decoder_learning_rate", decoder_learning_rate},
+            {"grid", grid.to_json()},
+            {"init", init.to_json()}};
+  write(j);
+  return j;
+}
+
+void LocalMappingConfig::validate(const std::string& path) const {
+  const std::string p = path.empty() ? std::string() : path + ".";
+  SdfFitSchedule::validate(path);
+  config_require(std::isfinite(learning_rate) && learning_rate > 0, p + "learning_rate",
+                 "must be > 0", learning_rate);
+  config_require(coarse_only_epochs >= 0, p + "coarse_only_epochs", "must be >= 0",
+                 coarse_only_epochs);
+  config_require(std::isfinite(observed_voxel_m) && observed_voxel_m >= 0, p + "observed_voxel_m",
+                 "must be >= 0 (0 = finest level voxel)", observed_voxel_m);
+  config_require(initialisation == "full" || initialisation == "no-e" || initialisation == "no-ed",
+                 p + "initialisation", "must be \"full\", \"no-e\" or \"no-ed\"", initialisation);
+  config_require(std::isfinite(decoder_learning_rate) && decoder_learning_rate > 0,
+                 p + "decoder_learning_rate", "must be > 0", decoder_learning_rate);
+  grid.validate(p + "grid");
+  init.validate(p + "init");
+}
+
+SdfLossTerms sdf_samples_loss(const HierarchicalGrid& grid, SdfDecoder& decoder,
+                              const SdfSamples& samples, const SdfLossConfig& config) {
+  const auto pred = decoder->forward(grid->query(samples.points));
+  return sdf_loss(pred, samples.bound, config);
+}
+
+RayBank make_ray_bank(const std::vector<Frame>& frames, const SdfSamplingConfig& sampling) {
+  RayBank bank(sampling.min_depth_m, sampling.max_depth_m);
+  for (const auto& f : frames) bank.add_frame(f);
+  return bank;
+}
+
+SdfSamples encoder_samples(const RayBank& bank, const SdfFitSchedule& c, at::Generator gen) {
+  const auto frames = bank.frames_with_rays();
+  SdfSamplingConfig sampling = c.sampling;
+  const int64_t nf = std::max<int64_t>(1, frames.size(0));
+  sampling.rays_per_frame = int(std::max<int64_t>(sampling.rays_per_frame, (c.min_rays_per_epoch + nf - 1) / nf));
+  return sample_sdf_rays(bank, frames, sampling, gen);
+}
+
+LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const LocalMappingConfig& c,
+                             std::vector<SdfEncoder> encoders, const MappingEpochCallback& on_epoch) {
+  c.validate("mapping");
+  const auto t_start = Clock::now();
+  LocalMappingResult out;
+  if (bank.num_frames() == 0 || bank.num_rays() == 0) {
+    throw Error("map_local: the frames hold no valid depth in (" +
+                std::to_string(c.sampling.min_depth_m) + ", " +
+                std::to_string(c.sampling.max_depth_m) + "] m");
+  }
+  if (c.initialisation == "full" && encoders.empty()) {
+    throw Error("map_local: initialisation \"full\" needs the SDF encoders (weights/sdf_encoder_l*.pt)");
+  }
+
+  // Grid over the observed points; the decoder frozen (Sec. 4.1: only F is
+  // optimised), except for the "no-ed" ablation.
+  auto t0 = Clock::now();
+  const GridSpec spec = build_grid_spec(bank.surface_points(c.grid.max_points, c.seed), c.grid);
+  if (decoder->config().input_dim != spec.total_feature_dim()) {
+    throw Error("map_local: the decoder takes " + std::to_string(decoder->config().input_dim) +
+                " features but the grid levels give " + std::to_string(spec.total_feature_dim()));
+  }
+  torch::manual_seed(c.seed);
+  HierarchicalGrid grid(spec, c.init);
+  const bool train_decoder = c.initialisation == "no-ed";
+  if (train_decoder) {
+    decoder = SdfDecoder(decoder->config());  // from scratch, seeded above
+    decoder->train();
+  } else {
+    decoder->eval();
+    for (auto& p : decoder->parameters()) p.set_requires_grad(false);
+  }
+  const double obs_voxel =
+      c.observed_voxel_m > 0 ? c.observed_voxel_m : spec.levels.back().voxel_size_m;
+  ObservedGridBuilder observed(spec, obs_voxel);
+  std::vector<torch::optim::OptimizerParamGroup> groups;
+  groups.emplace_back(grid->parameters(), std::make_unique<torch::optim::AdamOptions>(c.learning_rate));
+  if (train_decoder) {
+    groups.emplace_back(decoder->parameters(),
+                        std::make_unique<torch::optim::AdamOptions>(c.decoder_learning_rate));
+  }
+  torch::optim::Adam opt(std::move(groups), torch::optim::AdamOptions(c.learning_rate));
+  out.timings.setup_s = seconds_since(t0);
+
+  if (c.initialisation == "full") {
+    // Algorithm 1, lines 2-4: samples of every frame, features level by level.
+    t0 = Clock::now();
+    auto gen = at::make_generator<at::CPUGeneratorImpl>(c.seed + 7);
+    const SdfSamples s = encoder_samples(bank, c, gen);
+    observed.add(s.points);  // a 0-epoch map is observed where the encoders looked
+    const auto features = encode_sdf_levels(spec, decoder, encoders, s, c.loss);
+    for (int l = 0; l < spec.num_levels(); ++l) grid->set_level(l, features[l]);
+    out.timings.encoder_s = seconds_since(t0);
+  }
+  SdfField field(grid, decoder);
+  if (on_epoch) on_epoch(0, field);
+
+  const SdfPredictor predict = [&](const torch::Tensor& p) { return decoder->forward(grid->query(p)); };
+  SdfFitHooks hooks;
+  hooks.before_epoch = [&](int epoch) {
+    for (int l = 1; l < spec.num_levels(); ++l) grid->set_level_enabled(l, epoch >= c.coarse_only_epochs);
+  };
+  if (on_epoch) {
+    hooks.after_epoch = [&](int done) {
+      std::vector<bool> was(spec.num_levels());
+      for (int l = 0; l < spec.num_levels(); ++l) was[l] = grid->level_enabled(l), grid->set_level_enabled(l, true);
+      on_epoch(done, field);
+      for (int l = 0; l < spec.num_levels(); ++l) grid->set_level_enabled(l, was[l]);
+    };
+  }
+  fit_sdf(bank, predict, opt, c, observed, "map", out, out.timings, hooks);
+  for (int l = 0; l < spec.num_levels(); ++l) grid->set_level_enabled(l, true);
+  if (train_decoder) {
+    decoder->eval();
+    for (auto& p : decoder->parameters()) p.set_requires_grad(false);
+  }
+
+  out.field = field;
+  out.observed = observed.build();
+  out.timings.total_s = seconds_since(t_start);
+  return out;
+}
+
+}  // namespace higs

@@ -1,0 +1,128 @@
+#include "slam/mapping/sdf_map_run.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "core/base/error.h"
+#include "core/base/progress.h"
+#include "core/base/stopwatch.h"
+
+namespace higs {
+namespace {
+
+// Non-finite values become null (JSON has no inf).
+Json number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+}  // namespace
+
+SdfMapRunConfig SdfMapRunConfig::from_json(const Json& j, const std::string& path) {
+  SdfMapRunConfig c;
+  ConfigReader r(j, path);
+  r.section("mapping", c.mapping);
+  r.get("mesh_voxel_m", c.mesh_voxel_m);
+  r.get("max_frames", c.max_frames);
+  r.get("frame_stride", c.frame_stride);
+  r.get("eval_observed_points", c.eval_observed_points);
+  r.section("metrics", c.metrics);
+  r.finish();
+  c.validate(path);
+  return c;
+}
+
+Json SdfMapRunConfig::to_json() const {
+  return {{"mapping", mapping.to_json()},       {"mesh_voxel_m", mesh_voxel_m},
+          {"max_frames", max_frames},           {"frame_stride", frame_stride},
+          {"eval_observed_points", eval_observed_points}, {"metrics", metrics.to_json()}};
+}
+
+void SdfMapRunConfig::validate(const std::string& path) const {
+  const std::string p = path.empty() ? std::string() : path + ".";
+  mapping.validate(p + "mapping");
+  config_require(std::isfinite(mesh_voxel_m) && mesh_voxel_m > 0, p + "mesh_voxel_m",
+                 "must be > 0", mesh_voxel_m);
+  config_require(max_frames >= 0, p + "max_frames", "must be >= 0 (0 = all)", max_frames);
+  config_require(frame_stride > 0, p + "frame_stride", "must be > 0", frame_stride);
+  config_require(eval_observed_points > 0, p + "eval_observed_points", "must be > 0",
+                 eval_observed_points);
+  metrics.validate(p + "metrics");
+}
+
+SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const SdfMapRunConfig& c,
+                                std::vector<SdfEncoder> encoders) {
+  c.validate("map");
+  const auto t_start = Clock::now();
+  SdfMapRunResult out;
+  Json breakdown;
+
+  // Load: frames into a ray bank (rendering, for the synthetic world).
+  auto t0 = Clock::now();
+  RayBank bank(c.mapping.sampling.min_depth_m, c.mapping.sampling.max_depth_m);
+  int64_t n = (ds.size() + c.frame_stride - 1) / c.frame_stride;
+  if (c.max_frames > 0) n = std::min(n, c.max_frames);
+  if (n == 0) throw Error("map: dataset '" + ds.name() + "' has no frames");
+  {
+    Progress progress("load frames", n);
+    for (int64_t k = 0; k < n; ++k) {
+      bank.add_frame(ds.frame(k * c.frame_stride));
+      progress.advance();
+    }
+  }
+  breakdown["load"] = seconds_since(t0);
+
+  t0 = Clock::now();
+  out.mapping = map_local(bank, decoder, c.mapping, std::move(encoders));
+  breakdown["mapping"] = seconds_since(t0);
+  out.map.field = out.mapping.field;
+  out.map.observed = out.mapping.observed;
+
+  t0 = Clock::now();
+  ObservedMeshConfig mesh_config;
+  mesh_config.voxel_size_m = c.mesh_voxel_m;
+  out.mesh = extract_observed_mesh(out.map, mesh_config);
+  breakdown["meshing"] = seconds_since(t0);
+
+  Json& m = out.metrics;
+  const auto* gt = ds.ground_truth();
+  if (gt && gt->mesh && gt->mesh->num_vertices() > 0) {
+    t0 = Clock::now();
+    const auto observed = bank.surface_points(c.eval_observed_points, c.mapping.seed + 1);
+    const ReconstructionMetrics r = evaluate_mesh_observed(out.mesh, *gt->mesh, c.metrics, observed);
+    breakdown["evaluation"] = seconds_since(t0);
+    m["chamfer_l1_m"] = number(r.chamfer_l1_m);
+    m["accuracy_m"] = number(r.accuracy_m);
+    m["completeness_m"] = number(r.completeness_m);
+    m["precision"] = r.precision;
+    m["recall"] = r.recall;
+    m["fscore"] = r.fscore;
+    m["fscore_threshold_m"] = r.threshold_m;
+    m["eval"] = r.to_json();
+  }
+  const auto& grid = out.map.field->grid();
+  int64_t decoder_bytes = 0;
+  for (const auto& p : out.map.field->decoder()->parameters()) decoder_bytes += p.numel() * int64_t(p.element_size());
+  m["map_bytes"] = grid->total_memory_bytes() + decoder_bytes;
+  m["map_grid_bytes"] = grid->total_memory_bytes();
+  m["frames"] = n;
+  m["rays"] = bank.num_rays();
+  m["mesh_vertices"] = out.mesh.num_vertices();
+  m["mesh_faces"] = out.mesh.num_faces();
+  m["grid"] = grid->spec().to_json();
+  m["mapping"] = {{"epochs", c.mapping.epochs},
+                  {"initialisation", c.mapping.initialisation},
+                  {"steps", out.mapping.steps},
+                  {"samples", out.mapping.samples},
+                  {"final_loss", out.mapping.epoch_loss.empty() ? Json(nullptr)
+                                                                : Json(out.mapping.epoch_loss.back())},
+                  {"history", out.mapping.history_json()},
+                  {"timings_s", out.mapping.timings.to_json()},
+                  {"seconds_per_epoch",
+                   c.mapping.epochs > 0 ? out.mapping.timings.total_s / c.mapping.epochs : 0.0}};
+  m["time_breakdown_s"] = breakdown;
+  m["time_s"] = seconds_since(t_start);
+  out.map.info = {{"dataset", ds.name()}, {"frames", n}, {"config", c.to_json()}};
+  return out;
+}
+
+}  // namespace higs

@@ -1,0 +1,143 @@
+#include "slam/sdf/ray_bank.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+
+#include "core/base/error.h"
+#include "core/base/tensor_check.h"
+
+namespace higs {
+namespace {
+
+// depth [H,W] -> (dirs [N,3] with z = 1, depth [N]) of the valid pixels.
+std::pair<torch::Tensor, torch::Tensor> rgbd_rays(const Frame& f, double lo, double hi) {
+  check_tensor(f.depth, "frame.depth", {-1, -1}, torch::kFloat32);
+  f.camera.validate("frame " + std::to_string(f.index) + " camera");
+  if (f.depth.size(0) != f.camera.height || f.depth.size(1) != f.camera.width) {
+    throw Error("frame " + std::to_string(f.index) + " (" + f.source + "): depth is " +
+                shape_string(f.depth) + " but the camera is " + std::to_string(f.camera.width) +
+                "x" + std::to_string(f.camera.height));
+  }
+  const auto depth = f.depth.contiguous().reshape({-1});
+  const auto valid = (depth > lo).logical_and(depth <= hi).logical_and(depth.isfinite());
+  const auto idx = valid.nonzero().squeeze(1);
+  const auto dirs = f.camera.ray_directions().reshape({-1, 3}).index_select(0, idx);
+  return {dirs.contiguous(), depth.index_select(0, idx).contiguous()};
+}
+
+// points [N,3] sensor frame -> (unit dirs [N,3], range [N]).
+std::pair<torch::Tensor, torch::Tensor> lidar_rays(const Frame& f, double lo, double hi) {
+  check_tensor(f.points, "frame.points", {-1, 3});
+  const auto p = f.points.to(torch::kFloat32).contiguous();
+  const auto range = p.norm(2, 1);
+  const auto valid = (range > lo).logical_and(range <= hi).logical_and(range.isfinite());
+  const auto idx = valid.nonzero().squeeze(1);
+  const auto r = range.index_select(0, idx);
+  return {(p.index_select(0, idx) / r.unsqueeze(1)).contiguous(), r.contiguous()};
+}
+
+}  // namespace
+
+void RayBank::add_frame(const Frame& f) {
+  std::pair<torch::Tensor, torch::Tensor> rays;
+  if (f.sensor == SensorKind::kLidar || (f.points.defined() && !f.depth.defined())) {
+    if (!f.points.defined()) {
+      throw Error("frame " + std::to_string(f.index) + " (" + f.source + "): LiDAR frame without points");
+    }
+    rays = lidar_rays(f, min_depth_m_, max_depth_m_);
+  } else {
+    if (!f.depth.defined()) {
+      throw Error("frame " + std::to_string(f.index) + " (" + f.source + "): no depth image");
+    }
+    rays = rgbd_rays(f, min_depth_m_, max_depth_m_);
+  }
+  const auto& T = f.T_world_sensor;
+  auto R = torch::empty({1, 3, 3}, torch::kFloat64);
+  auto t = torch::empty({1, 3}, torch::kFloat64);
+  auto Ra = R.accessor<double, 3>();
+  auto ta = t.accessor<double, 2>();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) Ra[0][i][j] = T(i, j);
+    ta[0][i] = T(i, 3);
+  }
+  pending_dirs_.push_back(rays.first);
+  pending_depth_.push_back(rays.second);
+  pending_R_.push_back(R.to(torch::kFloat32));
+  pending_t_.push_back(t.to(torch::kFloat32));
+  count_.push_back(rays.second.size(0));
+  consolidate_needed_ = true;
+}
+
+void RayBank::consolidate() const {
+  if (!consolidate_needed_) return;
+  if (dirs_.defined()) {
+    pending_dirs_.insert(pending_dirs_.begin(), dirs_);
+    pending_depth_.insert(pending_depth_.begin(), depth_);
+    pending_R_.insert(pending_R_.begin(), R_);
+    pending_t_.insert(pending_t_.begin(), t_);
+  }
+  dirs_ = torch::cat(pending_dirs_);
+  depth_ = torch::cat(pending_depth_);
+  R_ = torch::cat(pending_R_);
+  t_ = torch::cat(pending_t_);
+  pending_dirs_.clear();
+  pending_depth_.clear();
+  pending_R_.clear();
+  pending_t_.clear();
+  count_t_ = torch::tensor(count_, torch::kInt64);
+  offset_ = count_t_.cumsum(0) - count_t_;
+  consolidate_needed_ = false;
+}
+
+namespace {
+void require_frames(int64_t n) {
+  if (n == 0) throw Error("RayBank: no frames were added");
+}
+}  // namespace
+
+RayBank RayBank::with_poses(const torch::Tensor& R, const torch::Tensor& t) const {
+  require_frames(num_frames());
+  consolidate();
+  check_tensor(R, "R_world_sensor", {num_frames(), 3, 3}, torch::kFloat32);
+  check_tensor(t, "t_world_sensor", {num_frames(), 3}, torch::kFloat32);
+  RayBank out = *this;
+  out.R_ = R.contiguous();
+  out.t_ = t.contiguous();
+  return out;
+}
+
+const torch::Tensor& RayBank::dirs() const { require_frames(num_frames()); consolidate(); return dirs_; }
+const torch::Tensor& RayBank::depth() const { require_frames(num_frames()); consolidate(); return depth_; }
+const torch::Tensor& RayBank::frame_offset() const { require_frames(num_frames()); consolidate(); return offset_; }
+const torch::Tensor& RayBank::frame_count() const { require_frames(num_frames()); consolidate(); return count_t_; }
+const torch::Tensor& RayBank::R_world_sensor() const { require_frames(num_frames()); consolidate(); return R_; }
+const torch::Tensor& RayBank::t_world_sensor() const { require_frames(num_frames()); consolidate(); return t_; }
+
+int64_t RayBank::num_rays() const {
+  int64_t n = 0;
+  for (int64_t c : count_) n += c;
+  return n;
+}
+
+torch::Tensor RayBank::frames_with_rays() const {
+  return (frame_count() > 0).nonzero().squeeze(1);
+}
+
+torch::Tensor RayBank::surface_points(int64_t max_points, uint64_t seed) const {
+  const int64_t n = num_rays();
+  if (n == 0) return torch::zeros({0, 3}, torch::kFloat32);
+  torch::Tensor idx;
+  if (n <= max_points) {
+    idx = torch::arange(n, torch::kInt64);
+  } else {
+    auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
+    idx = torch::randperm(n, gen, torch::kInt64).slice(0, 0, max_points);
+  }
+  // Frame of every ray: position in the cumulative counts.
+  const auto frame = torch::searchsorted(frame_offset(), idx, /*out_int32=*/false, /*right=*/true) - 1;
+  const auto p = dirs().index_select(0, idx) * depth().index_select(0, idx).unsqueeze(1);
+  const auto R = R_world_sensor().index_select(0, frame);
+  const auto t = t_world_sensor().index_select(0, frame);
+  return (torch::bmm(R, p.unsqueeze(2)).squeeze(2) + t).contiguous();
+}
+
+}  // namespace higs

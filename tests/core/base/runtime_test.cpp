@@ -1,0 +1,25 @@
+// Process settings: the allocator tuning applies on glibc and the thread
+// count follows the request.
+#include "core/base/runtime.h"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <thread>
+
+namespace higs {
+namespace {
+
+TEST(Runtime, ConfiguresTheAllocatorAndThreads) {
+#if defined(__GLIBC__)
+  EXPECT_TRUE(configure_allocator());
+  EXPECT_TRUE(configure_allocator());  // idempotent
+#endif
+  EXPECT_EQ(configure_threads(1), 1);
+  EXPECT_EQ(configure_threads(0), static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  // Tensors still allocate and free normally under the tuned allocator.
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(torch::ones({1 << 22}).sum().item<float>(), float(1 << 22));
+}
+
+}  // namespace
+}  // namespace higs

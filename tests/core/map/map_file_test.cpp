@@ -1,0 +1,139 @@
+#include "core/map/map_file.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/base/error.h"
+#include "core/base/file_util.h"
+#include "support/test_util.h"
+
+namespace higs {
+namespace {
+
+namespace fs = std::filesystem;
+
+GridSpec mixed_spec() {
+  GridSpec spec;
+  spec.bounds_min = {0, 0, 0};
+  spec.bounds_max = {2, 1.5, 1};
+  spec.levels = {{0.5, 4, false}, {0.25, 8, true}};
+  return spec;
+}
+
+HigsMap sample_map() {
+  torch::manual_seed(3);
+  HierarchicalGrid sdf(GridSpec::default_sdf({0, 0, 0}, {2, 1.5, 1}));
+  HierarchicalGrid vl(mixed_spec());
+  vl->allocate_near(torch::tensor({{0.6f, 0.7f, 0.4f}, {1.6f, 0.2f, 0.9f}}), 0.1);
+  HigsMap map;
+  Submap sub;
+  sub.T_world_submap(0, 3) = 1.5;
+  sub.T_world_submap(2, 3) = -0.25;
+  sub.grids.emplace("sdf", sdf);
+  sub.grids.emplace("vl", vl);
+  map.submaps.push_back(sub);
+  map.decoders.push_back({"sdf", module_content_hash(*sdf)});
+  map.info = {{"scene", "unit-test"}};
+  return map;
+}
+
+// Expects `fn` to throw higs::Error whose message contains every needle.
+template <class Fn>
+void expect_error(Fn fn, const std::vector<std::string>& needles) {
+  try {
+    fn();
+    FAIL() << "expected higs::Error";
+  } catch (const Error& e) {
+    for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
+  }
+}
+
+TEST(MapFile, RoundTripKeepsEverything) {
+  const std::string dir = test::temp_dir("map_roundtrip");
+  const std::string path = dir + "/scene.higs";
+  const HigsMap map = sample_map();
+  save_map(path, map);
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    EXPECT_EQ(entry.path().filename(), "scene.higs") << "temporary file left behind";
+  }
+  const HigsMap back = load_map(path);
+  ASSERT_EQ(back.submaps.size(), 1u);
+  EXPECT_TRUE(back.submaps[0].T_world_submap.isApprox(map.submaps[0].T_world_submap));
+  EXPECT_EQ(back.info["scene"], "unit-test");
+  ASSERT_EQ(back.decoders.size(), 1u);
+  EXPECT_EQ(back.decoders[0].content_hash, map.decoders[0].content_hash);
+  for (const auto& [name, grid] : map.submaps[0].grids) {
+    const HierarchicalGrid& other = back.submaps[0].grids.at(name);
+    EXPECT_EQ(other->spec(), grid->spec());
+    for (int l = 0; l < grid->num_levels(); ++l) {
+      EXPECT_TRUE(torch::equal(other->level_features(l), grid->level_features(l))) << name << l;
+      if (grid->spec().levels[l].sparse) {
+        EXPECT_TRUE(torch::equal(other->level_index(l), grid->level_index(l)));
+      }
+    }
+    const torch::Tensor pts = torch::rand({64, 3}) * torch::tensor({2.0f, 1.5f, 1.0f});
+    EXPECT_TRUE(torch::allclose(other->query(pts), grid->query(pts)));
+  }
+  check_decoder_hash(back, "sdf", *map.submaps[0].grids.at("sdf"), path);
+}
+
+TEST(MapFile, DecoderHashMismatchIsAnError) {
+  const HigsMap map = sample_map();
+  HierarchicalGrid other(GridSpec::default_sdf({0, 0, 0}, {1, 1, 1}));
+  expect_error([&] { check_decoder_hash(map, "sdf", *other, "m.higs"); }, {"m.higs", "sdf"});
+  expect_error([&] { check_decoder_hash(map, "vl", *other, "m.higs"); }, {"vl"});
+}
+
+TEST(MapFile, TruncatedFileNamesTheFile) {
+  const std::string dir = test::temp_dir("map_truncated");
+  const std::string path = dir + "/scene.higs";
+  save_map(path, sample_map());
+  const std::string bytes = read_file(path);
+  write_file_atomic(path, bytes.substr(0, bytes.size() / 2));
+  expect_error([&] { load_map(path); }, {path, "truncated"});
+  write_file_atomic(path, "not a map");
+  expect_error([&] { load_map(path); }, {path});
+  expect_error([&] { load_map(dir + "/missing.higs"); }, {"missing.higs"});
+}
+
+// Writes an archive by hand with the given metadata and tensors.
+void write_archive(const std::string& path, const Json& meta,
+                   const std::vector<std::pair<std::string, torch::Tensor>>& tensors) {
+  torch::serialize::OutputArchive archive;
+  for (const auto& [k, t] : tensors) archive.write(k, t);
+  archive.write("meta", c10::IValue(meta.dump()));
+  std::ostringstream out;
+  archive.save_to(out);
+  write_file_atomic(path, out.str());
+}
+
+Json meta_for(const GridSpec& spec, int version) {
+  Json pose = Json::array();
+  for (int i = 0; i < 16; ++i) pose.push_back(i % 5 == 0 ? 1.0 : 0.0);
+  return {{"format", "higs-map"},
+          {"format_version", version},
+          {"submaps", {{{"T_world_submap", pose}, {"grids", {{"sdf", spec.to_json()}}}}}}};
+}
+
+TEST(MapFile, WrongVersionIsRejected) {
+  const std::string path = test::temp_dir("map_version") + "/v99.higs";
+  GridSpec spec = GridSpec::default_sdf({0, 0, 0}, {1, 1, 1});
+  write_archive(path, meta_for(spec, 99), {});
+  expect_error([&] { load_map(path); }, {path, "version 99"});
+}
+
+TEST(MapFile, MismatchedShapeIsRejected) {
+  const std::string path = test::temp_dir("map_shape") + "/bad.higs";
+  GridSpec spec = GridSpec::default_sdf({0, 0, 0}, {1, 1, 1});
+  const int64_t n0 = spec.num_vertices(0), n1 = spec.num_vertices(1);
+  write_archive(path, meta_for(spec, kMapFormatVersion),
+                {{"s0.sdf.l0.features", torch::zeros({n0, 4})},
+                 {"s0.sdf.l1.features", torch::zeros({n1 + 1, 4})}});
+  expect_error([&] { load_map(path); }, {path, "level 1"});
+}
+
+}  // namespace
+}  // namespace higs

@@ -1,0 +1,74 @@
+#include "cli/common/app.h"
+
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
+#include <thread>
+
+#include "core/base/error.h"
+#include "core/base/progress.h"
+#include "core/base/runtime.h"
+#include "core/base/version.h"
+
+namespace higs::cli {
+
+std::string version_string() {
+  return std::string("higs ") + higs::version() + " (" + higs::git_hash() + ", libtorch " +
+         TORCH_VERSION + ")";
+}
+
+void add_common_options(CLI::App& app, CommonOptions& opts) {
+  app.set_version_flag("--version", version_string());
+  app.add_option("--threads", opts.threads, "Torch intra-op threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--config", opts.config_file, "JSON config file (defaults: configs/)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--set", opts.overrides, "Override a config value: key.path=value (repeatable)");
+  app.add_flag("--quiet", opts.quiet, "Only warnings and errors; no progress bars");
+}
+
+void apply_runtime(const CommonOptions& opts) {
+  configure_allocator();
+  configure_threads(opts.threads);
+  spdlog::set_level(opts.quiet ? spdlog::level::warn : spdlog::level::info);
+  spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
+  set_progress_enabled(!opts.quiet);
+}
+
+Json resolve_config(const CommonOptions& opts, const std::set<std::string>& known_sections) {
+  Json doc = opts.config_file.empty() ? Json::object() : load_json_file(opts.config_file);
+  for (const auto& o : opts.overrides) apply_override(doc, o);
+  check_sections(doc, known_sections);
+  return doc;
+}
+
+void init_app(CLI::App& app, AppState& state) {
+  add_common_options(app, state.opts);
+  app.fallthrough();  // common options may also follow the subcommand
+}
+
+int run_app(CLI::App& app, AppState& state, int argc, char** argv) {
+  const std::string name = app.get_name();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    apply_runtime(state.opts);
+    if (!state.action) {
+      std::printf("%s", app.help().c_str());
+      return app.get_subcommands({}).empty() ? 0 : 2;
+    }
+    state.action();
+  } catch (const c10::Error& e) {
+    std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what_without_backtrace());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace higs::cli

@@ -1,0 +1,49 @@
+// Shared command-line plumbing for higs_infer, higs_train and the benchmarks:
+// common flags, config resolution, thread count, logging, and turning
+// exceptions into one clear line and a non-zero exit code.
+#pragma once
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "core/base/config.h"
+
+namespace higs::cli {
+
+struct CommonOptions {
+  int threads = 0;  // 0 = all cores
+  std::string config_file;
+  std::vector<std::string> overrides;  // --set key.path=value
+  bool quiet = false;
+};
+
+// Adds --threads, --config, --set, --quiet and --version to `app`.
+void add_common_options(CLI::App& app, CommonOptions& opts);
+
+// Applies thread count and log level. Call once after parsing.
+void apply_runtime(const CommonOptions& opts);
+
+// Loads --config (or an empty document), applies every --set and rejects
+// top-level sections outside `known_sections`.
+Json resolve_config(const CommonOptions& opts, const std::set<std::string>& known_sections);
+
+// State shared by the subcommands of one executable. A subcommand's parse
+// callback stores its work in `action`; run_app runs it after apply_runtime.
+struct AppState {
+  CommonOptions opts;
+  std::function<void()> action;
+};
+
+// Creates the top-level app with the common options.
+void init_app(CLI::App& app, AppState& state);
+
+// Parses argv, applies the runtime settings and runs the chosen action;
+// prints any error as one line and returns the exit code.
+int run_app(CLI::App& app, AppState& state, int argc, char** argv);
+
+std::string version_string();
+
+}  // namespace higs::cli

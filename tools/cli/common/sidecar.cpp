@@ -1,0 +1,52 @@
+#include "cli/common/sidecar.h"
+
+#include <ctime>
+#include <filesystem>
+
+#include "core/base/error.h"
+#include "core/base/file_util.h"
+#include "core/base/version.h"
+
+namespace higs::cli {
+namespace {
+
+// The command line as typed, from /proc/self/cmdline.
+std::string command_line() {
+  std::string raw;
+  try {
+    raw = read_file("/proc/self/cmdline");
+  } catch (const Error&) {
+    return "higs_train";
+  }
+  std::string out;
+  for (char ch : raw) out += ch == '\0' ? ' ' : ch;
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  char b[32];
+  std::strftime(b, sizeof(b), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return b;
+}
+
+}  // namespace
+
+Json sidecar_header(const std::string& name, const std::string& weights_path) {
+  return {{"name", name},
+          {"weights", std::filesystem::path(weights_path).filename().string()},
+          {"command", command_line()},
+          {"created_utc", utc_now()},
+          {"version", version()},
+          {"git_commit", git_hash()}};
+}
+
+std::string write_sidecar(const std::string& weights_path, const Json& sidecar) {
+  std::filesystem::path sc(weights_path);
+  sc.replace_extension(".json");
+  write_file_atomic(sc.string(), sidecar.dump(2) + "\n");
+  return sc.string();
+}
+
+}  // namespace higs::cli

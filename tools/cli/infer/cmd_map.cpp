@@ -1,0 +1,172 @@
+// higs_infer map: posed depth frames -> SDF map (map.higs), mesh (mesh.ply)
+// and metrics.json; higs_infer demo: the same on synth:0 with a summary table.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <filesystem>
+#include <memory>
+
+#include "cli/common/app.h"
+#include "cli/common/weights.h"
+#include "core/data/open_dataset.h"
+#include "core/data/synth_dataset.h"
+#include "core/base/error.h"
+#include "core/base/file_util.h"
+#include "core/io/ply_io.h"
+#include "core/viz/sdf_slice.h"
+#include "models/encoders/sdf_encoder.h"
+#include "models/fields/sdf_map_io.h"
+#include "slam/mapping/sdf_map_run.h"
+
+namespace higs::cli {
+namespace {
+
+struct MapOptions {
+  std::string dataset;
+  std::string out;
+  std::string decoder;
+  int epochs = -1;  // -1 = config
+  std::string init;         // "" = config map.mapping.initialisation
+  std::string encoder_dir;  // "" = the shipped weights folder
+  double slice_z_m = std::numeric_limits<double>::quiet_NaN();  // NaN = 40 % up the map's box
+};
+
+// sdf_slice.png: the map's SDF at one height, unobserved space grey (Fig. 5).
+void write_map_slice(const std::string& path, const SdfMap& map, double z_m) {
+  SdfField field = map.field;
+  const GridSpec& spec = field->grid()->spec();
+  if (!std::isfinite(z_m)) z_m = spec.bounds_min.z() + 0.4 * (spec.bounds_max.z() - spec.bounds_min.z());
+  write_sdf_slice_png(
+      path, [&field](const torch::Tensor& p) { return field->sdf_no_grad(p); }, spec.bounds_min,
+      spec.bounds_max, z_m, 0.02, [&map](const torch::Tensor& p) { return observed_mask(map, p); });
+}
+
+// "synth:SEED[:FRAMES]" uses the "synth" config section (image size, noise,
+// scene) so that tiny or custom rooms can be mapped without a folder; any
+// other spec goes through open_dataset.
+std::unique_ptr<Dataset> open_for_mapping(const std::string& spec, const Json& doc,
+                                          Json& synth_config) {
+  if (spec.rfind("synth:", 0) != 0) return open_dataset(spec);
+  SynthDatasetConfig c = SynthDatasetConfig::from_json(doc.value("synth", Json::object()), "synth");
+  const std::string rest = spec.substr(6);
+  const auto colon = rest.find(':');
+  try {
+    c.seed = std::stoull(rest.substr(0, colon));
+    if (colon != std::string::npos) c.frames = std::stoll(rest.substr(colon + 1));
+  } catch (const std::exception&) {
+    throw Error("dataset spec '" + spec + "': expected synth:SEED[:FRAMES]");
+  }
+  c.features = false;  // geometry only: mapping never reads the features
+  c.utterances = false;
+  c.validate("synth");
+  synth_config = c.to_json();
+  return std::make_unique<SynthDataset>(c);
+}
+
+Json run_map(const AppState& state, const MapOptions& o) {
+  const Json doc = resolve_config(state.opts, {"map", "synth"});
+  SdfMapRunConfig config = SdfMapRunConfig::from_json(doc.value("map", Json::object()), "map");
+  if (o.epochs >= 0) config.mapping.epochs = o.epochs;  // flags win over the config
+  if (!o.init.empty()) config.mapping.initialisation = o.init;
+  config.validate("map");
+  const std::string decoder_path = o.decoder.empty() ? default_weights_path("sdf_decoder.pt") : o.decoder;
+  SdfDecoder decoder = load_sdf_decoder(decoder_path);
+  std::vector<SdfEncoder> encoders;
+  if (config.mapping.initialisation == "full") {
+    encoders = load_sdf_encoders(o.encoder_dir, config.mapping.grid.levels.size());
+  }
+
+  Json synth_config;
+  auto ds = open_for_mapping(o.dataset, doc, synth_config);
+  spdlog::info("map: dataset '{}' ({} frames), decoder '{}'", o.dataset, ds->size(), decoder_path);
+  SdfMapRunResult r = run_sdf_mapping(*ds, decoder, config, encoders);
+
+  // Outputs: map, mesh, metrics, effective config.
+  const auto t0 = std::chrono::steady_clock::now();
+  make_dirs(o.out);
+  const std::filesystem::path out(o.out);
+  r.map.info["dataset_spec"] = o.dataset;
+  std::string map_decoder = decoder_path;
+  if (config.mapping.initialisation == "no-ed") {
+    // The decoder was trained with this map: it travels with it.
+    map_decoder = (out / "decoder.pt").string();
+    save_sdf_decoder(map_decoder, r.map.field->decoder());
+  }
+  r.map.info["decoder_file"] = map_decoder;
+  save_sdf_map((out / "map.higs").string(), r.map);
+  write_ply((out / "mesh.ply").string(), r.mesh);
+  write_map_slice((out / "sdf_slice.png").string(), r.map, o.slice_z_m);
+  Json& m = r.metrics;
+  m["map_file_bytes"] = static_cast<int64_t>(std::filesystem::file_size(out / "map.higs"));
+  m["time_breakdown_s"]["writing"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  m["time_s"] = m["time_s"].get<double>() + m["time_breakdown_s"]["writing"].get<double>();
+  m["dataset"] = o.dataset;
+  m["decoder"] = map_decoder;
+  Json effective = {{"map", config.to_json()}};
+  if (!synth_config.is_null()) effective["synth"] = synth_config;
+  m["config"] = effective;
+  write_file_atomic((out / "metrics.json").string(), m.dump(2) + "\n");
+  write_effective_config(o.out, effective);
+  spdlog::info("map: wrote '{}' in {:.1f} s", o.out, m["time_s"].get<double>());
+  return m;
+}
+
+std::string fmt_or_na(const Json& m, const char* key, double scale, const char* f) {
+  if (!m.contains(key) || m[key].is_null()) return "n/a";
+  char b[64];
+  std::snprintf(b, sizeof(b), f, m[key].get<double>() * scale);
+  return b;
+}
+
+void print_summary(const Json& m) {
+  std::printf("\n%-28s %s\n", "HIGS demo (synth:0)", "value");
+  std::printf("%-28s %s\n", "----------------------------", "------------");
+  std::printf("%-28s %lld\n", "frames", static_cast<long long>(m["frames"].get<int64_t>()));
+  std::printf("%-28s %lld\n", "mapping epochs",
+              static_cast<long long>(m["mapping"]["epochs"].get<int64_t>()));
+  std::printf("%-28s %s\n", "time total (s)", fmt_or_na(m, "time_s", 1, "%.2f").c_str());
+  for (const auto& [k, v] : m["time_breakdown_s"].items()) {
+    std::printf("  %-26s %.2f\n", (k + " (s)").c_str(), v.get<double>());
+  }
+  std::printf("%-28s %s\n", "Chamfer-L1 (cm)", fmt_or_na(m, "chamfer_l1_m", 100, "%.2f").c_str());
+  std::printf("%-28s %s\n", "accuracy (cm)", fmt_or_na(m, "accuracy_m", 100, "%.2f").c_str());
+  std::printf("%-28s %s\n", "completeness (cm)", fmt_or_na(m, "completeness_m", 100, "%.2f").c_str());
+  std::printf("%-28s %s\n", "F-score@5cm (%)", fmt_or_na(m, "fscore", 100, "%.1f").c_str());
+  std::printf("%-28s %.3f\n", "map memory (MB)", double(m["map_bytes"].get<int64_t>()) / 1e6);
+  std::printf("%-28s %lld\n", "mesh triangles",
+              static_cast<long long>(m["mesh_faces"].get<int64_t>()));
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+void add_map_command(CLI::App& app, AppState& state) {
+  auto o = std::make_shared<MapOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "map", "Map posed depth frames into an SDF map; write map.higs, mesh.ply, metrics.json");
+  cmd->add_option("--dataset", o->dataset, "Dataset: DIR or synth:SEED[:FRAMES]")->required();
+  cmd->add_option("--out", o->out, "Output folder")->required();
+  cmd->add_option("--decoder", o->decoder, "SDF decoder weights (default: weights/sdf_decoder.pt)");
+  cmd->add_option("--epochs", o->epochs, "Mapping epochs (default: config map.mapping.epochs, 20)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--init", o->init, "Initialisation: full (encoders), no-e (random features), no-ed (also a new decoder); default: config")
+      ->check(CLI::IsMember({"full", "no-e", "no-ed"}));
+  cmd->add_option("--encoders", o->encoder_dir, "Folder of sdf_encoder_l<k>.pt (default: weights/)");
+  cmd->add_option("--slice-z", o->slice_z_m, "Height of sdf_slice.png in metres (default: 40 % up the map's box)");
+  cmd->callback([&state, o] { state.action = [&state, o] { run_map(state, *o); }; });
+
+  auto d = std::make_shared<MapOptions>();
+  d->dataset = "synth:0";
+  d->out = "demo_out";
+  CLI::App* demo = app.add_subcommand("demo", "Map synth:0 end to end and print a summary table");
+  demo->add_option("--out", d->out, "Output folder")->capture_default_str();
+  demo->add_option("--decoder", d->decoder, "SDF decoder weights (default: weights/sdf_decoder.pt)");
+  demo->add_option("--epochs", d->epochs, "Mapping epochs (default 20)")->check(CLI::NonNegativeNumber);
+  demo->callback([&state, d] { state.action = [&state, d] { print_summary(run_map(state, *d)); }; });
+}
+
+}  // namespace higs::cli

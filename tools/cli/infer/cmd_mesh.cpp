@@ -1,0 +1,61 @@
+// higs_infer mesh: marching cubes over an SDF map, limited to observed space.
+#include <spdlog/spdlog.h>
+
+#include <memory>
+
+#include "cli/common/app.h"
+#include "cli/common/sdf_map_input.h"
+#include "core/io/ply_io.h"
+#include "models/fields/sdf_map_mesh.h"
+
+namespace higs::cli {
+namespace {
+
+// The command's default lattice spacing (2 cm, the mapping outputs' default).
+constexpr double kDefaultMeshVoxelM = 0.02;
+
+struct MeshOptions {
+  SdfMapInput input;
+  std::string out;
+  double voxel_m = kDefaultMeshVoxelM;
+};
+
+void run_mesh(const AppState& state, const MeshOptions& o, bool voxel_set) {
+  const Json doc = resolve_config(state.opts, {"mesh"});
+  Json section = doc.value("mesh", Json::object());
+  if (!section.contains("voxel_size_m")) section["voxel_size_m"] = kDefaultMeshVoxelM;
+  MarchingCubesConfig config = MarchingCubesConfig::from_json(section, "mesh");
+  if (voxel_set) config.voxel_size_m = o.voxel_m;  // flags win over the config file
+  config.validate("mesh");
+
+  const SdfMap map = o.input.load();
+  const TriangleMesh mesh = extract_sdf_map_mesh(map, config);
+  write_ply(o.out, mesh);
+  write_effective_config(o.out, Json{{"mesh", config.to_json()}, {"input", o.input.to_json()}});
+  spdlog::info("mesh: {} vertices, {} faces at {} m -> '{}'", mesh.num_vertices(),
+               mesh.num_faces(), config.voxel_size_m, o.out);
+}
+
+}  // namespace
+
+void add_mesh_command(CLI::App& app, AppState& state) {
+  auto o = std::make_shared<MeshOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "mesh", "Extract the zero level set of an SDF map as a PLY mesh (marching cubes)");
+  cmd->footer(
+      "The lattice spans the SDF grid's bounds (submap frame); only cubes whose 8 corners lie\n"
+      "in the map's observed space give triangles; vertices are written in the world frame.\n"
+      "Config section \"mesh\": voxel_size_m, chunk_vertices, iso, compute_normals.\n"
+      "The effective settings go to OUT.config.json.");
+  o->input.add_options(cmd, true);
+  cmd->add_option("--out", o->out, "Output mesh (.ply)")->required();
+  cmd->add_option("--voxel", o->voxel_m, "Marching-cubes lattice spacing in metres")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->callback([&state, o, cmd] {
+    const bool voxel_set = cmd->count("--voxel") > 0;
+    state.action = [&state, o, voxel_set] { run_mesh(state, *o, voxel_set); };
+  });
+}
+
+}  // namespace higs::cli

@@ -1,0 +1,79 @@
+// higs_train decoder --feature sdf: pre-trains the SDF decoder over many
+// synthetic rooms (train/decoder_training.h) and writes the weights plus a
+// JSON sidecar describing how they were made.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+
+#include "cli/common/app.h"
+#include "cli/common/sidecar.h"
+#include "core/base/error.h"
+#include "core/base/file_util.h"
+#include "core/base/version.h"
+#include "train/decoder/decoder_training.h"
+
+namespace higs::cli {
+namespace {
+
+struct TrainDecoderOptions {
+  std::string feature = "sdf";
+  std::string out = "weights/sdf_decoder.pt";
+  int epochs = -1;  // -1 = config
+  bool resume = false;
+};
+
+void run_train_decoder(const AppState& state, const TrainDecoderOptions& o) {
+  if (o.feature != "sdf") {
+    throw Error("higs_train decoder: --feature '" + o.feature + "' is not trained by this command; "
+                "use --feature sdf");
+  }
+  const Json doc = resolve_config(state.opts, {"train_decoder"});
+  DecoderTrainingConfig config =
+      DecoderTrainingConfig::from_json(doc.value("train_decoder", Json::object()), "train_decoder");
+  if (o.epochs >= 0) config.epochs = o.epochs;  // flags win over the config
+  config.validate("train_decoder");
+
+  const std::string checkpoint = o.out + ".ckpt";
+  const DecoderTrainingResult r = train_sdf_decoder(config, checkpoint, o.resume);
+  SdfDecoder decoder = r.decoder;
+  save_sdf_decoder(o.out, decoder);
+
+  auto last = [](const std::vector<double>& v) { return v.empty() ? Json(nullptr) : Json(v.back()); };
+  Json sidecar = sidecar_header("sdf_decoder", o.out);
+  sidecar.update({
+      {"data", {{"kind", "synthetic rooms (core/dataset_synth.h)"},
+                {"train_seeds", config.seeds_json()},
+                {"evaluation_seeds", "0..99 (never used for training)"},
+                {"frames_per_scene", config.frames_per_scene},
+                {"image", std::to_string(config.width) + "x" + std::to_string(config.height)}}},
+      {"config", config.to_json()},
+      {"final_metrics", {{"epochs", r.epochs_done},
+                         {"loss", last(r.epoch_loss)},
+                         {"near_surface_loss", last(r.epoch_near_surface)},
+                         {"free_space_loss", last(r.epoch_free_space)}}},
+      {"loss_history", r.epoch_loss},
+      {"resumed_from_epoch", r.resumed_from_epoch},
+      {"time_s", {{"render", r.data_time_s}, {"train", r.train_time_s}}}});
+  const std::string sc = write_sidecar(o.out, sidecar);
+  spdlog::info("train decoder: wrote '{}' and '{}' (final loss {})", o.out, sc,
+               sidecar["final_metrics"]["loss"].dump());
+}
+
+}  // namespace
+
+void add_train_decoder_command(CLI::App& app, AppState& state) {
+  auto o = std::make_shared<TrainDecoderOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "decoder", "Pre-train a decoder over many synthetic rooms (App. B.1 of the paper)");
+  cmd->add_option("--feature", o->feature, "Which decoder: sdf")->capture_default_str();
+  cmd->add_option("--out", o->out, "Weights file (sidecar: same name with .json)")
+      ->capture_default_str();
+  cmd->add_option("--epochs", o->epochs, "Epochs (default: config train_decoder.epochs)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--resume", o->resume, "Continue from the checkpoint OUT.ckpt");
+  cmd->callback([&state, o] { state.action = [&state, o] { run_train_decoder(state, *o); }; });
+}
+
+}  // namespace higs::cli
