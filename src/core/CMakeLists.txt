@@ -18,11 +18,11 @@ higs_add_library(higs_core
     data/scannet.cpp data/seven_scenes.cpp data/synth_dataset.cpp data/synth_folder.cpp
     data/synth_writer.cpp data/tum.cpp
   PLAIN
-    base/config.cpp base/file_util.cpp base/progress.cpp
+    base/clock.cpp base/config.cpp base/file_util.cpp base/progress.cpp
     geometry/trajectory.cpp geometry/trajectory_metrics.cpp
     grid/grid_spec.cpp
     mesh/marching_cubes_table.cpp
-    viz/image_write.cpp viz/line_plot.cpp
+    io/image_write.cpp viz/line_plot.cpp
     synth/geometry.cpp synth/objects.cpp synth/odometry.cpp synth/outdoor.cpp synth/outdoor_config.cpp
     synth/referring.cpp synth/referring_generate.cpp synth/referring_io.cpp synth/scene.cpp
     synth/scene_config.cpp synth/trajectory_config.cpp)

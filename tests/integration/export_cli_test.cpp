@@ -143,7 +143,9 @@ void check_python_map(const Written& w, bool sparse) {
   EXPECT_LT(max_h, 1e-5);
   EXPECT_LT(max_f, 1e-5);
   EXPECT_LT(max_g, 1e-5 * g_scale);
-  if (sparse) EXPECT_GT(sparse_zero, 10);  // cells without sparse features read zero
+  if (sparse) {
+    EXPECT_GT(sparse_zero, 10);  // cells without sparse features read zero
+  }
 }
 
 TEST(ExportCli, PythonLoadsDenseMapAndMatches) {

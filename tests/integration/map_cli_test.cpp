@@ -63,6 +63,17 @@ TEST(MapCli, WritesMapMeshAndMetrics) {
   const TriangleMesh mesh = read_ply(dir + "/out/mesh.ply");
   EXPECT_EQ(mesh.num_faces(), m["mesh_faces"].get<int64_t>());
 
+  // `mesh` on the saved map at the same spacing gives the very mesh `map` wrote:
+  // both go through the one mesher (models/fields/sdf_map_mesh.h).
+  const auto rm = test::run_command(test::bin("higs_infer") + " --quiet mesh --map " + dir +
+                                    "/out/map.higs --decoder " + dec + " --voxel 0.05 --out " + dir +
+                                    "/remesh.ply");
+  ASSERT_EQ(rm.exit_code, 0) << rm.output;
+  const TriangleMesh remesh = read_ply(dir + "/remesh.ply");
+  ASSERT_GT(mesh.num_faces(), 0);
+  EXPECT_TRUE(torch::equal(remesh.faces, mesh.faces));
+  EXPECT_TRUE(torch::allclose(remesh.vertices, mesh.vertices, 0.0, 1e-6));
+
   // The slice covers the map's box at 2 cm per pixel (plus the legend below).
   const cv::Mat slice = cv::imread(dir + "/out/sdf_slice.png");
   ASSERT_FALSE(slice.empty());

@@ -22,6 +22,7 @@
 #include <memory>
 #include <set>
 
+#include "bench_util.h"
 #include "cli/common/weights.h"
 #include "core/data/open_dataset.h"
 #include "core/data/synth_dataset.h"
@@ -29,19 +30,19 @@
 #include "core/viz/line_plot.h"
 #include "core/mesh/mesh_metrics.h"
 #include "core/base/runtime.h"
-#include "core/base/stopwatch.h"
+#include "core/base/clock.h"
 #include "models/decoders/sdf_decoder.h"
 #include "models/encoders/sdf_encoder.h"
 #include "slam/mapping/grid_builder.h"
 #include "slam/mapping/local_mapper.h"
-#include "slam/mapping/observed_grid.h"
-#include "slam/mapping/observed_mesh.h"
+#include "slam/sdf/observed_grid.h"
+#include "models/fields/sdf_map_mesh.h"
 #include "slam/baselines/tsdf_fusion.h"
 
 namespace {
 
-using higs::Clock;
-using higs::seconds_since;
+using higs::bench::Clock;
+using higs::bench::seconds_since;
 
 struct Scene {
   std::string name;
@@ -156,8 +157,8 @@ int main(int argc, char** argv) {
   std::vector<int> checkpoints{0, 1, 2, 5, 10, 20, 100};
   std::vector<std::string> variants{"full", "no-e", "no-ed"};
   int64_t frames_n = 100;
-  int threads = 0;
-  std::string kitchen = "auto", decoder_path, encoder_dir, json_file, plot_file = "out/bench_init.png";
+  higs::bench::BenchOptions bo;
+  std::string kitchen = "auto", decoder_path, encoder_dir, plot_file = "out/bench_init.png";
   app.add_option("--seeds", seeds, "held-out synthetic room seeds")->capture_default_str();
   app.add_option("--frames", frames_n, "frames per synthetic room")->capture_default_str();
   app.add_option("--epochs", checkpoints, "epoch counts to score (the largest is run)")->capture_default_str();
@@ -165,13 +166,10 @@ int main(int argc, char** argv) {
   app.add_option("--kitchen", kitchen, "7-Scenes redkitchen folder, 'auto' or 'none'")->capture_default_str();
   app.add_option("--decoder", decoder_path, "SDF decoder (default: weights/sdf_decoder.pt)");
   app.add_option("--encoders", encoder_dir, "folder of sdf_encoder_l<k>.pt (default: weights/)");
-  app.add_option("--threads", threads, "torch threads (0 = all cores)");
-  app.add_option("--json", json_file, "write results as JSON (after every scene)");
+  higs::bench::add_bench_options(app, bo);  // --json: written after every scene
   app.add_option("--plot", plot_file, "F-score against epochs (PNG)")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
-  try {
-    higs::configure_allocator();
-    higs::configure_threads(threads);
+  return higs::bench::run_bench(app, bo, argc, argv, [&] {
+    const std::string& json_file = bo.json_file;
     if (decoder_path.empty()) decoder_path = higs::cli::default_weights_path("sdf_decoder.pt");
     const int last = *std::max_element(checkpoints.begin(), checkpoints.end());
     const std::set<int> wanted(checkpoints.begin(), checkpoints.end());
@@ -179,7 +177,8 @@ int main(int argc, char** argv) {
     base.epochs = last;
     std::vector<higs::SdfEncoder> encoders;
     const bool full = std::find(variants.begin(), variants.end(), "full") != variants.end();
-    if (full) encoders = higs::cli::load_sdf_encoders(encoder_dir, base.grid.levels.size());
+    const size_t levels = base.grid.levels.size();
+    if (full) encoders = higs::load_sdf_encoders(higs::cli::sdf_encoder_dir_or_shipped(encoder_dir, levels), levels);
     std::vector<Point> points;
     const auto write_json = [&](const higs::Json& summary) {
       if (json_file.empty()) return;
@@ -190,7 +189,7 @@ int main(int argc, char** argv) {
                                {"epochs", p.epochs}, {"time_s", p.time_s}, {"metrics", p.metrics.to_json()}});
       }
       if (!summary.is_null()) j["summary"] = summary;
-      higs::write_file_atomic(json_file, j.dump(2) + "\n");
+      higs::bench::write_json(json_file, j);
     };
     std::printf("%-20s %-8s %7s %9s %9s %9s\n", "scene", "variant", "epochs", "time_s", "chamf_cm", "F@5cm%");
     for (Scene& scene : load_scenes(seeds, frames_n, find_kitchen(kitchen))) {
@@ -215,8 +214,10 @@ int main(int argc, char** argv) {
           const auto t0 = Clock::now();
           Point p{scene.name, variant, scene.synthetic, done, seconds_since(t_start) - hook_s, {}};
           higs::SdfField f = field;
-          const higs::TriangleMesh mesh = higs::extract_observed_mesh(
-              [f](const torch::Tensor& x) mutable { return f->sdf_no_grad(x); }, spec, observed, {});
+          higs::MarchingCubesConfig mc;
+          mc.voxel_size_m = 0.02;
+          const higs::TriangleMesh mesh = higs::extract_field_mesh(
+              [f](const torch::Tensor& x) mutable { return f->sdf_no_grad(x); }, spec, observed, mc);
           p.metrics = higs::evaluate_mesh_observed(mesh, scene.reference, {}, region);
           std::printf("%-20s %-8s %7d %9.2f %9.2f %9.1f\n", p.scene.c_str(), variant.c_str(), done, p.time_s,
                       100 * p.metrics.chamfer_l1_m, 100 * p.metrics.fscore);
@@ -229,9 +230,6 @@ int main(int argc, char** argv) {
       write_json({});
     }
     write_json(summarise(points, plot_file));
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_init: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

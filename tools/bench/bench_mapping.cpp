@@ -9,6 +9,7 @@
 // are written to the JSON file after every row, so an interrupted run keeps
 // what it measured.
 #include <CLI/CLI.hpp>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -20,27 +21,28 @@
 #include <map>
 #include <memory>
 
+#include "bench_util.h"
 #include "cli/common/weights.h"
 #include "core/base/runtime.h"
 #include "core/data/replica.h"
 #include "core/data/synth_dataset.h"
 #include "core/base/file_util.h"
-#include "core/viz/image_write.h"
+#include "core/io/image_write.h"
 #include "core/mesh/mesh_metrics.h"
 #include "core/viz/mesh_render.h"
 #include "core/io/ply_io.h"
 #include "core/viz/sdf_slice.h"
-#include "core/base/stopwatch.h"
+#include "core/base/clock.h"
 #include "models/decoders/sdf_decoder.h"
 #include "slam/mapping/local_mapper.h"
 #include "slam/baselines/mlp_mapper.h"
-#include "slam/mapping/observed_mesh.h"
+#include "models/fields/sdf_map_mesh.h"
 #include "slam/baselines/tsdf_fusion.h"
 
 namespace {
 
-using higs::Clock;
-using higs::seconds_since;
+using higs::bench::Clock;
+using higs::bench::seconds_since;
 
 struct Scene {
   std::string name;
@@ -51,10 +53,12 @@ struct Scene {
 struct Options {
   std::vector<uint64_t> seeds{0, 1, 2, 3, 4};
   int64_t frames = 100;
-  int width = 320, height = 240, threads = 0;
-  std::string replica = "auto", decoder, json_file, save_dir;
+  int width = 320, height = 240;
+  higs::bench::BenchOptions bench;  // --threads, --json
+  std::string replica = "auto", decoder, save_dir;
   std::string init = higs::LocalMappingConfig{}.initialisation, encoder_dir;
   std::vector<std::string> methods{"higs", "mlp", "tsdf"};
+  std::string open3d = "auto";  // Open3D cross-check rows beside the TSDF ones
   int higs_epochs = 20, mlp_epochs = 100;
   std::vector<double> tsdf_voxels{0.1, 0.02};
   double mesh_voxel_m = 0.02;
@@ -101,7 +105,7 @@ std::vector<Scene> open_scenes(const Options& o) {
 }
 
 void save_outputs(const Options& o, const Row& r, const higs::TriangleMesh& mesh,
-                  const higs::SdfQuery& sdf, const higs::GridSpec& box) {
+                  const higs::PointFunction& sdf, const higs::GridSpec& box) {
   if (o.save_dir.empty()) return;
   std::string stem = r.scene + "_" + r.method;
   for (char& ch : stem) ch = (ch == ':' || ch == '.') ? '_' : ch;
@@ -121,7 +125,7 @@ void save_outputs(const Options& o, const Row& r, const higs::TriangleMesh& mesh
 }
 
 void print_row(const Row& r) {
-  std::printf("%-16s %-10s %9.2f %8.2f %9.2f %8.1f %10.3f\n", r.scene.c_str(), r.method.c_str(),
+  std::printf("%-16s %-16s %9.2f %8.2f %9.2f %8.1f %10.3f\n", r.scene.c_str(), r.method.c_str(),
               r.map_s, r.mesh_s, 100 * r.metrics.chamfer_l1_m, 100 * r.metrics.fscore,
               r.memory_bytes / 1e6);
   std::fflush(stdout);
@@ -143,7 +147,7 @@ higs::Json summarise(const std::vector<Row>& rows) {
     by_scene[r.scene][r.method] = &r;
   }
   higs::Json s = {{"means", higs::Json::object()}};
-  std::printf("\nmean over synthetic rooms\n%-10s %6s %9s %9s %8s %10s\n", "method", "rooms", "map_s",
+  std::printf("\nmean over synthetic rooms\n%-16s %6s %9s %9s %8s %10s\n", "method", "rooms", "map_s",
               "chamf_cm", "F@5cm%", "memory_MB");
   for (const auto& [method, list] : by_method) {
     double t = 0, c = 0, f = 0, m = 0;
@@ -151,7 +155,7 @@ higs::Json summarise(const std::vector<Row>& rows) {
       t += r->map_s, c += r->metrics.chamfer_l1_m, f += r->metrics.fscore, m += r->memory_bytes;
     }
     const double n = double(list.size());
-    std::printf("%-10s %6zu %9.2f %9.2f %8.1f %10.3f\n", method.c_str(), list.size(), t / n,
+    std::printf("%-16s %6zu %9.2f %9.2f %8.1f %10.3f\n", method.c_str(), list.size(), t / n,
                 100 * c / n, 100 * f / n, m / n / 1e6);
     s["means"][method] = {{"rooms", list.size()}, {"map_s", t / n}, {"chamfer_l1_m", c / n},
                           {"fscore", f / n},      {"memory_bytes", m / n}};
@@ -219,26 +223,25 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::IsMember({"full", "no-e", "no-ed"}));
   app.add_option("--encoders", o.encoder_dir, "folder of sdf_encoder_l<k>.pt (default: weights/)");
-  app.add_option("--threads", o.threads, "torch threads (0 = all cores)");
-  app.add_option("--json", o.json_file, "write results as JSON (after every row)");
+  higs::bench::add_bench_options(app, o.bench);  // --json: written after every row
   app.add_option("--save", o.save_dir, "write meshes, renders and SDF slices here");
-  CLI11_PARSE(app, argc, argv);
-  try {
-    higs::configure_allocator();
-    higs::configure_threads(o.threads);
+  app.add_option("--open3d", o.open3d, "Open3D TSDF cross-check rows: auto (when python3-open3d is installed) or none")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "none"}));
+  return higs::bench::run_bench(app, o.bench, argc, argv, [&] {
     if (o.decoder.empty()) o.decoder = higs::cli::default_weights_path("sdf_decoder.pt");
     std::vector<Row> rows;
     higs::Json summary;
     const auto write_json = [&] {
-      if (o.json_file.empty()) return;
+      if (o.bench.json_file.empty()) return;
       higs::Json j = {{"threads", torch::get_num_threads()}, {"frames", o.frames},
                       {"higs_epochs", o.higs_epochs},        {"mlp_epochs", o.mlp_epochs}, {"init", o.init},
                       {"decoder", higs::cli::recorded_path(o.decoder)},                {"rows", higs::Json::array()}};
       for (const auto& r : rows) j["rows"].push_back(r.to_json());
       if (!summary.is_null()) j["summary"] = summary;
-      higs::write_file_atomic(o.json_file, j.dump(2) + "\n");
+      higs::bench::write_json(o.bench.json_file, j);
     };
-    std::printf("%-16s %-10s %9s %8s %9s %8s %10s\n", "scene", "method", "map_s", "mesh_s",
+    std::printf("%-16s %-16s %9s %8s %9s %8s %10s\n", "scene", "method", "map_s", "mesh_s",
                 "chamf_cm", "F@5cm%", "memory_MB");
     // Frames, rays and the evaluation region once per scene; then HIGS and
     // TSDF on every scene, then the (much slower) MLP scene by scene, so a
@@ -252,7 +255,8 @@ int main(int argc, char** argv) {
     hc.initialisation = o.init;
     std::vector<higs::SdfEncoder> encoders;
     if (o.init == "full" && wants(o, "higs")) {
-      encoders = higs::cli::load_sdf_encoders(o.encoder_dir, hc.grid.levels.size());
+      encoders = higs::load_sdf_encoders(higs::cli::sdf_encoder_dir_or_shipped(o.encoder_dir, hc.grid.levels.size()),
+                                          hc.grid.levels.size());
     }
     for (size_t k = 0; k < scenes.size(); ++k) {
       const higs::Dataset& ds = *scenes[k].dataset;
@@ -271,9 +275,9 @@ int main(int argc, char** argv) {
       const higs::TriangleMesh& gt = *ds.ground_truth()->mesh;
       const higs::RayBank& bank = banks[k];
       const torch::Tensor& observed = regions[k];
-      higs::ObservedMeshConfig mc;
+      higs::MarchingCubesConfig mc;
       mc.voxel_size_m = o.mesh_voxel_m;
-      const auto finish = [&](Row r, const higs::TriangleMesh& mesh, const higs::SdfQuery& sdf,
+      const auto finish = [&](Row r, const higs::TriangleMesh& mesh, const higs::PointFunction& sdf,
                               const higs::GridSpec& box) {
         r.scene = scene.name;
         r.synthetic = scene.synthetic;
@@ -294,7 +298,7 @@ int main(int argc, char** argv) {
         map.field = m.field;
         map.observed = m.observed;
         auto t0 = Clock::now();
-        const higs::TriangleMesh mesh = higs::extract_observed_mesh(map, mc);
+        const higs::TriangleMesh mesh = higs::extract_sdf_map_mesh(map, mc);
         r.mesh_s = seconds_since(t0);
         higs::SdfField field = m.field;
         for (const auto& p : field->parameters()) r.memory_bytes += double(p.numel() * p.element_size());
@@ -316,8 +320,33 @@ int main(int argc, char** argv) {
         t0 = Clock::now();
         const higs::TriangleMesh mesh = vol.extract_mesh();
         r.mesh_s = seconds_since(t0);
-        r.memory_bytes = double(vol.memory_bytes());
+        // Memory as block-sparse TSDFs store it (8^3 blocks holding data);
+        // the dense box this baseline allocates is kept beside it.
+        r.memory_bytes = double(vol.block_sparse_memory_bytes());
+        r.extra = {{"blocks", vol.allocated_blocks()}, {"dense_memory_bytes", vol.memory_bytes()},
+                   {"truncation_m", tc.truncation_m()}};
         finish(r, mesh, {}, {});
+        if (o.open3d == "auto") {
+          std::string dir = o.save_dir.empty() ? (std::filesystem::temp_directory_path() /
+                                                  ("higs_bench_mapping_" + std::to_string(::getpid())))
+                                                     .string()
+                                               : o.save_dir;
+          dir += "/open3d_" + scene.name;
+          for (char& ch : dir) ch = ch == ':' ? '_' : ch;
+          const higs::bench::Open3dTsdf o3d =
+              higs::bench::run_open3d_tsdf(ds, voxel, tc.truncation_m(), tc.max_depth_m, dir);
+          if (!o3d.available) {
+            std::printf("%-16s open3d skipped: %s\n", scene.name.c_str(), o3d.skipped.c_str());
+            continue;
+          }
+          Row ro;
+          ro.method = "open3d_" + r.method;
+          ro.map_s = o3d.scalable_fusion_s;
+          ro.memory_bytes = double(o3d.block_memory_bytes);
+          ro.extra = {{"blocks", o3d.blocks}, {"fusion", "ScalableTSDFVolume"},
+                      {"memory", "VoxelBlockGrid 8^3 blocks x (tsdf + weight float32)"}};
+          finish(ro, o3d.mesh, {}, {});
+        }
       }
       if (phase == 1 && wants(o, "mlp")) {
         Row r;
@@ -326,9 +355,9 @@ int main(int argc, char** argv) {
         c.epochs = o.mlp_epochs;
         const higs::MlpMappingResult m = higs::map_mlp(bank, c);
         r.map_s = m.timings.total_s;
-        const higs::SdfQuery sdf = [&m](const torch::Tensor& p) { return m.sdf_no_grad(p); };
+        const higs::PointFunction sdf = [&m](const torch::Tensor& p) { return m.sdf_no_grad(p); };
         auto t0 = Clock::now();
-        const higs::TriangleMesh mesh = higs::extract_observed_mesh(sdf, m.bounds, m.observed, mc);
+        const higs::TriangleMesh mesh = higs::extract_field_mesh(sdf, m.bounds, m.observed, mc);
         r.mesh_s = seconds_since(t0);
         r.memory_bytes = double(m.parameter_bytes());
         r.extra = {{"final_loss", m.epoch_loss.empty() ? 0.0 : m.epoch_loss.back()},
@@ -338,9 +367,6 @@ int main(int argc, char** argv) {
     }
     summary = summarise(rows);
     write_json();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_mapping: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

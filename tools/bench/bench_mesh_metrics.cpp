@@ -8,15 +8,16 @@
 #include <cstdio>
 #include <fstream>
 
+#include "bench_util.h"
 #include "core/base/runtime.h"
 #include "core/mesh/marching_cubes.h"
 #include "core/mesh/mesh_metrics.h"
-#include "core/base/stopwatch.h"
+#include "core/base/clock.h"
 
 namespace {
 
 using higs::Clock;
-using higs::seconds_since;
+using higs::bench::seconds_since;
 
 torch::Tensor brute_force_nn(const torch::Tensor& q, const torch::Tensor& t) {
   std::vector<torch::Tensor> parts;
@@ -33,15 +34,11 @@ int main(int argc, char** argv) {
   CLI::App app("bench_mesh_metrics");
   int64_t n = 50000;
   double voxel = 0.01;
-  int threads = 0;
-  std::string json_file;
+  higs::bench::BenchOptions bo;
   app.add_option("--points", n, "points per set");
   app.add_option("--voxel", voxel, "marching-cubes voxel size (m) for a unit-radius sphere");
-  app.add_option("--threads", threads, "torch threads (0 = default)");
-  app.add_option("--json", json_file, "write results as JSON");
-  CLI11_PARSE(app, argc, argv);
-  higs::configure_allocator();
-  if (threads > 0) torch::set_num_threads(threads);
+  higs::bench::add_bench_options(app, bo);
+  return higs::bench::run_bench(app, bo, argc, argv, [&] {
   torch::NoGradGuard no_grad;
 
   torch::manual_seed(0);
@@ -71,7 +68,7 @@ int main(int argc, char** argv) {
               static_cast<long long>(n), static_cast<long long>(n));
   std::printf("%-36s %12.4f   %.1f M lattice points/s, %lld faces\n", "marching cubes sphere", mc_s,
               lattice_points / mc_s / 1e6, static_cast<long long>(mesh.num_faces()));
-  if (!json_file.empty()) {
+  if (!bo.json_file.empty()) {
     const higs::Json j{{"points", n},
                        {"threads", torch::get_num_threads()},
                        {"nn_brute_force_s", brute_s},
@@ -82,7 +79,8 @@ int main(int argc, char** argv) {
                        {"mc_lattice_points", lattice_points},
                        {"mc_seconds", mc_s},
                        {"mc_faces", mesh.num_faces()}};
-    std::ofstream(json_file) << j.dump(2) << "\n";
+    higs::bench::write_json(bo.json_file, j);
   }
   return 0;
+  });
 }

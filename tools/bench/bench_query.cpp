@@ -24,6 +24,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include "bench_util.h"
 #include "core/base/runtime.h"
 #include "core/base/config.h"
 #include "core/grid/grid_query.h"
@@ -96,15 +97,8 @@ void pass(Scene& s, bool fused, const torch::Tensor& points) {
   (out * s.weights.slice(0, 0, points.size(0))).sum().backward();
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using higs::bench::median;
+using higs::bench::seconds_since;
 
 struct Timing {
   double train_s, forward_s;
@@ -175,19 +169,16 @@ int64_t child_peak_bytes(const std::string& variant, int64_t n_points, int threa
 
 int main(int argc, char** argv) {
   CLI::App app{"Fused hierarchical grid query vs tensor-op reference (forward + backward)"};
-  std::string json_file, child;
+  higs::bench::BenchOptions bo;
+  std::string child;
   int64_t n_points = 200000;
-  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   int repeats = 5;
-  app.add_option("--json", json_file, "write the results as JSON to this file");
+  higs::bench::add_bench_options(app, bo);
   app.add_option("--points", n_points, "query points per pass")->check(CLI::PositiveNumber);
-  app.add_option("--threads", threads, "torch threads (default: all cores)")->check(CLI::PositiveNumber);
   app.add_option("--repeats", repeats, "timed repeats (median)")->check(CLI::PositiveNumber);
   app.add_option("--child", child, "internal: measure peak memory of one variant")->group("");
-  CLI11_PARSE(app, argc, argv);
-  try {
-    higs::configure_allocator();
-    torch::set_num_threads(threads);
+  return higs::bench::run_bench(app, bo, argc, argv, [&] {
+    const int threads = torch::get_num_threads();
     if (!child.empty()) return run_child(child, n_points);
 
     Json result = {{"points", n_points}, {"threads", threads}, {"repeats", repeats}};
@@ -226,14 +217,7 @@ int main(int argc, char** argv) {
       result[name] = j;
       result[name + "_speedup"] = tr.train_s / tf.train_s;
     }
-    if (!json_file.empty()) {
-      std::ofstream out(json_file);
-      if (!out) throw std::runtime_error("cannot write '" + json_file + "'");
-      out << result.dump(2) << "\n";
-    }
+    higs::bench::write_json(bo.json_file, result);
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_query: %s\n", e.what());
-    return 1;
-  }
+  });
 }

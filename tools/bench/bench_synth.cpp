@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "bench_util.h"
 #include "cli/common/app.h"
 #include "core/synth/lidar.h"
 #include "core/synth/outdoor.h"
@@ -27,17 +28,8 @@ const char* accel_name(RayAccel a) {
   return a == RayAccel::kBruteForce ? "brute_force" : a == RayAccel::kAabbCulling ? "aabb_culling" : "bvh";
 }
 
-// Process CPU time over all threads: on a loaded machine wall time says
-// little, and CPU seconds / threads is the wall time on idle cores.
-double cpu_seconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
+using bench::cpu_seconds;
+using bench::seconds_since;
 
 struct Row {
   std::string task, method;
@@ -124,9 +116,7 @@ void run(int frames, int scans, uint64_t seed, const std::string& json_file) {
                    {"seconds_per_100_frames_bvh", bvh_s},
                    {"cpu_seconds_per_100_frames_bvh", bvh_cpu},
                    {"results", results}};
-    std::ofstream f(json_file);
-    if (!f) throw Error("cannot write " + json_file);
-    f << doc.dump(2) << "\n";
+    bench::write_json(json_file, doc);
   }
 }
 
@@ -134,15 +124,15 @@ void run(int frames, int scans, uint64_t seed, const std::string& json_file) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Synthetic-world rendering benchmark (BVH / AABB culling vs brute force)", "bench_synth"};
-  cli::AppState state;
-  cli::init_app(app, state);
+  bench::BenchOptions bo;
+  bench::add_bench_options(app, bo);
   int frames = 100, scans = 5;
   uint64_t seed = 1;
-  std::string json_file;
   app.add_option("--frames", frames, "RGB-D frames (320x240) to render")->check(CLI::PositiveNumber);
   app.add_option("--scans", scans, "LiDAR scans (32 x 1024) to simulate")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "Scene seed");
-  app.add_option("--json", json_file, "Write the results as JSON to this file");
-  state.action = [&] { run(frames, scans, seed, json_file); };
-  return cli::run_app(app, state, argc, argv);
+  return bench::run_bench(app, bo, argc, argv, [&] {
+    run(frames, scans, seed, bo.json_file);
+    return 0;
+  });
 }

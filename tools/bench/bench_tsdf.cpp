@@ -4,27 +4,31 @@
 // then the rasteriser on the fused mesh and on a ~1M-triangle sphere.
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 
+#include "bench_util.h"
 #include "core/base/runtime.h"
 #include "core/data/synth_dataset.h"
 #include "core/geometry/eigen_bridge.h"
 #include "core/base/file_util.h"
-#include "core/viz/image_write.h"
+#include "core/io/image_write.h"
 #include "core/mesh/mesh_metrics.h"
 #include "core/viz/mesh_render.h"
 #include "core/io/ply_io.h"
 #include "core/viz/sdf_slice.h"
-#include "core/base/stopwatch.h"
+#include "core/base/clock.h"
 #include "core/synth/sdf.h"
 #include "slam/baselines/tsdf_fusion.h"
 
 namespace {
 
-using higs::Clock;
-using higs::seconds_since;
+using higs::bench::Clock;
+using higs::bench::seconds_since;
 
 // Latitude-longitude sphere of radius 1 with 2 n^2 triangles (poles pinched).
 higs::TriangleMesh uv_sphere(int64_t n) {
@@ -92,25 +96,32 @@ int main(int argc, char** argv) {
   std::vector<uint64_t> seeds{1000};
   std::vector<double> voxels{0.1, 0.02};
   int64_t frames_n = 100, sphere_n = 708;
-  int width = 320, height = 240, threads = 0;
-  std::string json_file, save_dir;
+  int width = 320, height = 240;
+  higs::bench::BenchOptions bo;
+  std::string save_dir, open3d = "auto";
   app.add_option("--seeds", seeds, "synthetic scene seeds")->capture_default_str();
   app.add_option("--voxels", voxels, "voxel sizes (m)")->capture_default_str();
   app.add_option("--frames", frames_n, "frames per scene")->capture_default_str();
   app.add_option("--width", width, "frame width")->capture_default_str();
   app.add_option("--height", height, "frame height")->capture_default_str();
   app.add_option("--sphere-n", sphere_n, "render test sphere: 2 n^2 triangles")->capture_default_str();
-  app.add_option("--threads", threads, "torch threads (0 = default)");
-  app.add_option("--json", json_file, "write results as JSON");
+  higs::bench::add_bench_options(app, bo);
+  app.add_option("--open3d", open3d, "Open3D cross-check rows: auto (when python3-open3d is installed) or none")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "none"}));
   app.add_option("--save", save_dir, "write each fused mesh (PLY), its render and a TSDF slice here");
-  CLI11_PARSE(app, argc, argv);
-  higs::configure_allocator();
-  if (threads > 0) torch::set_num_threads(threads);
+  return higs::bench::run_bench(app, bo, argc, argv, [&] {
   torch::NoGradGuard no_grad;
+  const std::string work_dir =
+      save_dir.empty()
+          ? (std::filesystem::temp_directory_path() / ("higs_bench_tsdf_" + std::to_string(::getpid()))).string()
+          : save_dir;
 
   higs::Json rows = higs::Json::array();
-  std::printf("%-6s %-7s %9s %9s %10s %9s %9s %9s\n", "scene", "voxel_m", "frames", "time_s",
-              "memory_MB", "chamf_cm", "fscore%", "faces");
+  // Memory: block = the 8^3-voxel blocks holding data (what block-sparse
+  // TSDFs allocate), dense = the whole box as this baseline stores it.
+  std::printf("%-6s %-16s %-7s %9s %9s %10s %10s %9s %9s %9s\n", "scene", "method", "voxel_m", "frames",
+              "time_s", "block_MB", "dense_MB", "chamf_cm", "fscore%", "faces");
   higs::TriangleMesh fine_mesh;
   for (uint64_t seed : seeds) {
     higs::SynthDatasetConfig sc;
@@ -152,14 +163,32 @@ int main(int argc, char** argv) {
       const higs::TriangleMesh mesh = vol.extract_mesh();
       const double mesh_s = seconds_since(t1);
       const auto m = higs::evaluate_mesh_observed(mesh, *ds.ground_truth()->mesh, {}, observed);
-      std::printf("%-6llu %-7.3f %9lld %9.2f %10.1f %9.2f %9.1f %9lld\n",
-                  static_cast<unsigned long long>(seed), voxel, static_cast<long long>(frames_n),
-                  fuse_s, vol.memory_bytes() / 1e6, 100 * m.chamfer_l1_m, 100 * m.fscore,
+      const int64_t block_bytes = vol.block_sparse_memory_bytes();
+      std::printf("%-6llu %-16s %-7.3f %9lld %9.2f %10.2f %10.1f %9.2f %9.1f %9lld\n",
+                  static_cast<unsigned long long>(seed), "tsdf", voxel, static_cast<long long>(frames_n),
+                  fuse_s, block_bytes / 1e6, vol.memory_bytes() / 1e6, 100 * m.chamfer_l1_m, 100 * m.fscore,
                   static_cast<long long>(mesh.num_faces()));
-      rows.push_back({{"seed", seed}, {"voxel_size_m", voxel}, {"frames", frames_n},
-                      {"fusion_s", fuse_s}, {"mesh_s", mesh_s},
-                      {"memory_bytes", vol.memory_bytes()}, {"metrics", m.to_json()},
-                      {"faces", mesh.num_faces()}});
+      rows.push_back({{"seed", seed}, {"method", "tsdf"}, {"voxel_size_m", voxel}, {"frames", frames_n},
+                      {"fusion_s", fuse_s}, {"mesh_s", mesh_s}, {"memory_bytes", block_bytes},
+                      {"blocks", vol.allocated_blocks()}, {"dense_memory_bytes", vol.memory_bytes()},
+                      {"metrics", m.to_json()}, {"faces", mesh.num_faces()}});
+      if (open3d == "auto") {
+        const std::string dir = work_dir + "/open3d_" + std::to_string(seed);
+        const higs::bench::Open3dTsdf o3d =
+            higs::bench::run_open3d_tsdf(ds, voxel, tc.truncation_m(), tc.max_depth_m, dir);
+        if (!o3d.available) {
+          std::printf("%-6llu %-16s skipped: %s\n", static_cast<unsigned long long>(seed), "open3d", o3d.skipped.c_str());
+        } else {
+          const auto mo = higs::evaluate_mesh_observed(o3d.mesh, *ds.ground_truth()->mesh, {}, observed);
+          std::printf("%-6llu %-16s %-7.3f %9lld %9.2f %10.2f %10s %9.2f %9.1f %9lld\n",
+                      static_cast<unsigned long long>(seed), "open3d scalable", voxel,
+                      static_cast<long long>(frames_n), o3d.scalable_fusion_s, o3d.block_memory_bytes / 1e6, "-",
+                      100 * mo.chamfer_l1_m, 100 * mo.fscore, static_cast<long long>(o3d.mesh.num_faces()));
+          rows.push_back({{"seed", seed}, {"method", "open3d"}, {"voxel_size_m", voxel}, {"frames", frames_n},
+                          {"fusion_s", o3d.scalable_fusion_s}, {"memory_bytes", o3d.block_memory_bytes},
+                          {"blocks", o3d.blocks}, {"metrics", mo.to_json()}, {"faces", o3d.mesh.num_faces()}});
+        }
+      }
       if (voxel == voxels.back()) fine_mesh = mesh;
       if (!save_dir.empty()) save_pictures(save_dir, seed, voxel, vol, mesh);
     }
@@ -181,10 +210,8 @@ int main(int argc, char** argv) {
     std::printf("%-28s %12lld %10.3f\n", name.c_str(), static_cast<long long>(mesh->num_faces()), s);
     renders.push_back({{"mesh", name}, {"faces", mesh->num_faces()}, {"render_s", s}});
   }
-  if (!json_file.empty()) {
-    const higs::Json j{{"threads", torch::get_num_threads()}, {"width", width}, {"height", height},
-                       {"tsdf", rows}, {"render", renders}};
-    higs::write_file_atomic(json_file, j.dump(2) + "\n");
-  }
+  higs::bench::write_json(bo.json_file, {{"threads", torch::get_num_threads()}, {"width", width},
+                                         {"height", height}, {"tsdf", rows}, {"render", renders}});
   return 0;
+  });
 }

@@ -12,6 +12,7 @@
 #pragma once
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -96,6 +97,9 @@ class ConfigReader {
   std::string path_;
   std::set<std::string> read_;
 };
+
+// v, or null when v is NaN or infinite (JSON has no such numbers).
+inline Json finite_or_null(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 // "path.key" ("key" at the root): the dotted key path errors name.
 std::string config_key_path(const std::string& path, const std::string& key);

@@ -21,6 +21,9 @@ inline uint64_t splitmix64(uint64_t x) {
   return x ^ (x >> 31);
 }
 
+// Uniform double in [0,1) from the top 53 bits of a 64-bit word.
+inline double unit_double(uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
+
 // 64-bit FNV-1a hash of a string (Fowler, Noll, Vo): stable across machines
 // and library versions, unlike std::hash.
 inline uint64_t fnv1a_64(const std::string& s) {
@@ -44,7 +47,7 @@ class StableRng {
   uint64_t next_u64() { return engine_(); }
 
   // Uniform in [0, 1) with 53 random bits.
-  double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+  double uniform() { return unit_double(engine_()); }
 
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
 

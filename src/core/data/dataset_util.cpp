@@ -49,37 +49,6 @@ Eigen::Matrix4d validated_pose(const Eigen::Matrix4d& T, const std::string& file
   return out;
 }
 
-Eigen::Matrix4d pose_from_tum(const double* tq, const std::string& file, int64_t line) {
-  for (int k = 0; k < 7; ++k) {
-    if (!std::isfinite(tq[k])) {
-      throw Error("'" + file + "' line " + std::to_string(line) + ": pose has NaN or inf");
-    }
-  }
-  Eigen::Quaterniond q(tq[6], tq[3], tq[4], tq[5]);  // Eigen takes (w, x, y, z)
-  const double n = q.norm();
-  if (std::abs(n - 1.0) > 1e-2) {
-    throw Error("'" + file + "' line " + std::to_string(line) + ": quaternion norm " +
-                std::to_string(n) + " is not 1");
-  }
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix();
-  T.topRightCorner<3, 1>() = Eigen::Vector3d(tq[0], tq[1], tq[2]);
-  return T;
-}
-
-void pose_to_tum(const Eigen::Matrix4d& T, double* tq) {
-  Eigen::Quaterniond q(Eigen::Matrix3d(T.topLeftCorner<3, 3>()));
-  q.normalize();
-  if (q.w() < 0) q.coeffs() *= -1.0;  // one canonical sign
-  tq[0] = T(0, 3);
-  tq[1] = T(1, 3);
-  tq[2] = T(2, 3);
-  tq[3] = q.x();
-  tq[4] = q.y();
-  tq[5] = q.z();
-  tq[6] = q.w();
-}
-
 std::vector<std::vector<double>> read_number_rows(const std::string& file) {
   if (!fs::exists(file)) throw Error("file '" + file + "' does not exist");
   std::istringstream in(read_file(file));

@@ -26,13 +26,6 @@ std::string frame_context(int64_t frame, const std::string& file);
 // logarithms see an exact rotation. Throws naming the file and the frame.
 Eigen::Matrix4d validated_pose(const Eigen::Matrix4d& T, const std::string& file, int64_t frame);
 
-// TUM convention: translation + Hamilton unit quaternion (qx,qy,qz,qw; w last)
-// -> 4x4. Throws when the quaternion's norm is far from 1 or values are not finite.
-Eigen::Matrix4d pose_from_tum(const double* tq, const std::string& file, int64_t line);
-
-// 4x4 -> tx ty tz qx qy qz qw (TUM order).
-void pose_to_tum(const Eigen::Matrix4d& T, double* tq);
-
 // Non-empty, non-comment ('#') lines of a text file split into numbers.
 // `file` is named in errors (unreadable file, a token that is not a number).
 std::vector<std::vector<double>> read_number_rows(const std::string& file);

@@ -47,6 +47,19 @@ int64_t parse_count(const std::string& s, const std::string& spec, const char* w
 
 }  // namespace
 
+std::optional<SynthSpec> parse_synth_spec(const std::string& spec) {
+  if (spec.rfind("synth:", 0) != 0) return std::nullopt;
+  const std::string rest = spec.substr(6);
+  const auto colon = rest.find(':');
+  SynthSpec s;
+  s.seed = static_cast<uint64_t>(parse_count(rest.substr(0, colon), spec, "SEED"));
+  if (colon != std::string::npos) {
+    s.frames = parse_count(rest.substr(colon + 1), spec, "FRAMES");
+    if (s.frames <= 0) throw Error("dataset spec '" + spec + "': FRAMES must be > 0");
+  }
+  return s;
+}
+
 std::string dataset_spec_help() {
   return "accepted dataset specs:\n"
          "  synth:SEED[:FRAMES]  in-memory synthetic scene (default 100 frames)\n"
@@ -86,12 +99,10 @@ std::unique_ptr<Dataset> open_dataset(const std::string& spec) {
   }
   if (spec.empty()) throw Error("empty dataset spec\n" + dataset_spec_help());
 
-  if (kind == "synth") {
-    const auto c2 = rest.find(':');
+  if (const auto synth = parse_synth_spec(spec)) {
     SynthDatasetConfig o;
-    o.seed = static_cast<uint64_t>(parse_count(rest.substr(0, c2), spec, "SEED"));
-    if (c2 != std::string::npos) o.frames = parse_count(rest.substr(c2 + 1), spec, "FRAMES");
-    if (o.frames <= 0) throw Error("dataset spec '" + spec + "': FRAMES must be > 0");
+    o.seed = synth->seed;
+    if (synth->frames > 0) o.frames = synth->frames;
     return std::make_unique<SynthDataset>(o);
   }
   if (kind.empty()) {

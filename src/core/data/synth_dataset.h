@@ -1,4 +1,4 @@
-// The synthetic world as a Dataset (DESIGN.md Sec. 6): a seeded indoor scene,
+// The synthetic world as a Dataset (docs/ARCHITECTURE.md): a seeded indoor scene,
 // a camera trajectory through it, RGB-D frames rendered on demand in frame(i)
 // with per-mask vision-language features, and the ground truth (poses, mesh,
 // object boxes) plus referring expressions.

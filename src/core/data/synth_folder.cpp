@@ -6,6 +6,7 @@
 #include "core/data/kitti.h"
 #include "core/data/dataset_util.h"
 #include "core/base/error.h"
+#include "core/geometry/trajectory.h"
 #include "core/base/file_util.h"
 #include "core/io/image_io.h"
 #include "core/io/ply_io.h"
@@ -136,20 +137,14 @@ SynthFolderDataset::SynthFolderDataset(const std::string& dir) : dir_(dir) {
   }
 
   const std::string poses_file = (fs::path(dir) / "poses.txt").string();
-  const auto rows = read_number_rows(poses_file);
-  if (static_cast<int64_t>(rows.size()) != frames_) {
-    throw Error("synthdir: '" + poses_file + "' has " + std::to_string(rows.size()) +
+  const Trajectory poses = read_tum_trajectory(poses_file);
+  if (static_cast<int64_t>(poses.size()) != frames_) {
+    throw Error("synthdir: '" + poses_file + "' has " + std::to_string(poses.size()) +
                 " poses, dataset.json says " + std::to_string(frames_) + " frames");
   }
   for (int64_t i = 0; i < frames_; ++i) {
-    const auto& r = rows[static_cast<size_t>(i)];
-    if (r.size() != 8) {
-      throw Error("synthdir: '" + poses_file + "' line " + std::to_string(i + 1) +
-                  ": expected 8 numbers (t tx ty tz qx qy qz qw)");
-    }
-    timestamps_.push_back(r[0]);
-    gt_.T_world_sensor.push_back(
-        validated_pose(pose_from_tum(r.data() + 1, poses_file, i + 1), poses_file, i));
+    timestamps_.push_back(poses.timestamps_s[size_t(i)]);
+    gt_.T_world_sensor.push_back(validated_pose(poses.T_world_sensor[size_t(i)], poses_file, i));
   }
   const fs::path objects = fs::path(dir) / "objects.json";
   if (fs::exists(objects)) {

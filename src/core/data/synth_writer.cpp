@@ -9,6 +9,7 @@
 #include "core/data/synth_folder.h"
 #include "core/data/dataset_util.h"
 #include "core/base/error.h"
+#include "core/geometry/trajectory.h"
 #include "core/base/file_util.h"
 #include "core/io/image_io.h"
 #include "core/io/ply_io.h"
@@ -82,7 +83,7 @@ void write_synth_folder(const Dataset& ds, const std::string& dir,
   // The synthetic world also knows each pixel's scene id (object or background).
   const auto* synth_ds = dynamic_cast<const SynthDataset*>(&ds);
   const bool labels = synth_ds && synth_ds->config().features;
-  std::string poses;
+  Trajectory poses;
   Progress progress("writing " + dir, n);
   for (int64_t i = 0; i < n; ++i) {
     torch::Tensor scene_ids;
@@ -107,17 +108,13 @@ void write_synth_folder(const Dataset& ds, const std::string& dir,
       }
       features.add(i, f.instance_features);
     }
-    double tq[7];
-    pose_to_tum(validated_pose(f.T_world_sensor, f.source.empty() ? ds.name() : f.source, i), tq);
-    char line[256];
-    std::snprintf(line, sizeof(line), "%.6f %.9f %.9f %.9f %.12f %.12f %.12f %.12f\n",
-                  f.timestamp_s, tq[0], tq[1], tq[2], tq[3], tq[4], tq[5], tq[6]);
-    poses += line;
+    poses.timestamps_s.push_back(f.timestamp_s);
+    poses.T_world_sensor.push_back(validated_pose(f.T_world_sensor, f.source.empty() ? ds.name() : f.source, i));
     progress.advance();
   }
   progress.finish();
   features.finish();
-  write_file_atomic((fs::path(dir) / "poses.txt").string(), poses);
+  write_tum_trajectory((fs::path(dir) / "poses.txt").string(), poses);
   if (!lidar) write_intrinsics_json((fs::path(dir) / "intrinsics.json").string(), camera);
 
   const GroundTruth* gt = ds.ground_truth();

@@ -10,6 +10,7 @@
 
 #include "core/data/dataset_util.h"
 #include "core/base/error.h"
+#include "core/geometry/trajectory.h"
 #include "core/base/file_util.h"
 
 namespace higs {
@@ -52,16 +53,9 @@ std::vector<Stamped> read_file_list(const std::string& root, const std::string& 
 }
 
 std::vector<StampedPose> read_groundtruth(const std::string& file) {
+  const Trajectory traj = read_tum_trajectory(file);
   std::vector<StampedPose> out;
-  int64_t line = 0;
-  for (const auto& row : read_number_rows(file)) {
-    ++line;
-    if (row.size() != 8) {
-      throw Error("tum: '" + file + "' pose " + std::to_string(line) + " has " +
-                  std::to_string(row.size()) + " numbers, expected 8 (t tx ty tz qx qy qz qw)");
-    }
-    out.push_back({row[0], pose_from_tum(row.data() + 1, file, line)});
-  }
+  for (size_t i = 0; i < traj.size(); ++i) out.push_back({traj.timestamps_s[i], traj.T_world_sensor[i]});
   std::sort(out.begin(), out.end(),
             [](const StampedPose& a, const StampedPose& b) { return a.t < b.t; });
   return out;

@@ -1,4 +1,4 @@
-// Batched, differentiable SO(3) / SE(3) maps in LibTorch (DESIGN.md Sec. 4:
+// Batched, differentiable SO(3) / SE(3) maps in LibTorch (docs/ARCHITECTURE.md:
 // poses are corrected as T = T_hat * Exp(eps), eps = (omega, v) in R^6,
 // rotation first). Every function works for float32 and float64 on any
 // device, and autograd flows through all of them; branches are selected with

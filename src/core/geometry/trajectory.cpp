@@ -34,7 +34,8 @@ std::vector<double> parse_numbers(const std::string& text, const std::string& pa
     const double v = std::strtod(p, &end);
     if (end == p || errno == ERANGE || !std::isfinite(v)) {
       std::string token(p, std::strcspn(p, " \t,\r"));
-      fail(path, line, "cannot parse number '" + token + "'");
+      fail(path, line, end != p && errno != ERANGE ? "pose has NaN or inf ('" + token + "')"
+                                                   : "cannot parse number '" + token + "'");
     }
     out.push_back(v);
     p = end;
@@ -66,8 +67,11 @@ void for_each_line(const std::string& path, Fn fn) {
 
 Eigen::Matrix4d pose_from(const Eigen::Vector3d& t, const Eigen::Quaterniond& q,
                           const std::string& path, size_t line) {
+  // Written quaternions are unit up to print precision; one far from it is a
+  // corrupt line, not a rotation to normalise.
   const double n = q.norm();
   if (!(n > 1e-6)) fail(path, line, "quaternion has zero norm");
+  if (std::abs(n - 1.0) > 1e-2) fail(path, line, "quaternion norm " + std::to_string(n) + " is not 1");
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix();
   T.topRightCorner<3, 1>() = t;

@@ -5,7 +5,9 @@
 //          timestamps come from a separate times file (or are frame indices).
 //   EuRoC: ground-truth state CSV "timestamp_ns, px, py, pz, qw, qx, qy, qz, ..."
 //          with a '#' header line.
-// Quaternions are Hamilton, normalised on read. Errors name the file and line.
+// Quaternions are Hamilton; on read, a norm more than 1e-2 from 1 is an error,
+// the rest is normalised. Errors name the file and line. These are the only
+// readers and writers of these formats (the dataset loaders use them).
 #pragma once
 #include <Eigen/Core>
 #include <string>

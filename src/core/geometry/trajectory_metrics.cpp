@@ -78,22 +78,15 @@ Similarity3 umeyama_alignment(const Eigen::Matrix3Xd& src, const Eigen::Matrix3X
     throw Error("umeyama_alignment: need the same number (>= 2) of points, got " +
                 std::to_string(src.cols()) + " and " + std::to_string(dst.cols()));
   }
-  const double n = static_cast<double>(src.cols());
-  const Eigen::Vector3d mu_src = src.rowwise().mean();
-  const Eigen::Vector3d mu_dst = dst.rowwise().mean();
-  const Eigen::Matrix3Xd xs = src.colwise() - mu_src;
-  const Eigen::Matrix3Xd xd = dst.colwise() - mu_dst;
-  const double var_src = xs.squaredNorm() / n;  // eq. (36)
-  if (!(var_src > 0)) throw Error("umeyama_alignment: source points have zero variance");
-  const Eigen::Matrix3d cov = xd * xs.transpose() / n;  // eq. (38)
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  // Eqs. (39)-(40): flip the last axis when U V^T would be a reflection.
-  Eigen::Vector3d S = Eigen::Vector3d::Ones();
-  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0) S(2) = -1.0;
+  // Zero variance would make Eigen's scale a division by zero: say so instead.
+  const Eigen::Matrix3Xd centred = src.colwise() - Eigen::Vector3d(src.rowwise().mean());
+  if (!(centred.squaredNorm() > 0)) throw Error("umeyama_alignment: source points have zero variance");
+  // Umeyama (PAMI 1991), eqs. (34)-(42), with the reflection fix of eqs. (39)-(40).
+  const Eigen::Matrix4d T = Eigen::umeyama(src, dst, with_scale);
   Similarity3 out;
-  out.R = svd.matrixU() * S.asDiagonal() * svd.matrixV().transpose();
-  out.scale = with_scale ? svd.singularValues().dot(S) / var_src : 1.0;  // eq. (42)
-  out.t = mu_dst - out.scale * out.R * mu_src;                          // eq. (41)
+  out.scale = with_scale ? std::cbrt(T.topLeftCorner<3, 3>().determinant()) : 1.0;
+  out.R = T.topLeftCorner<3, 3>() / out.scale;
+  out.t = T.topRightCorner<3, 1>();
   return out;
 }
 

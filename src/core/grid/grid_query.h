@@ -1,5 +1,5 @@
 // Fused query of every level of a hierarchical grid (Definition 1, Eq. 1-2 of
-// the paper; DESIGN.md Sec. 3):
+// the paper; docs/ARCHITECTURE.md):
 //   f(x) = concat_l  sum_{i in cell_l(x)} k_l(x, z_{l,i}) F_l[q_l(i)],
 // with the trilinear kernel k_l over the 8 vertices of the level-l cell that
 // holds x. One custom autograd function covers all levels, forward and

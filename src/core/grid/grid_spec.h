@@ -1,5 +1,5 @@
 // Layout of a hierarchical implicit grid (Definition 1, Sec. 4.1 of the paper;
-// DESIGN.md Sec. 3): axis-aligned bounds in the submap frame and, per level,
+// docs/ARCHITECTURE.md): axis-aligned bounds in the submap frame and, per level,
 // the voxel size, the feature dimension and whether features are dense or sparse.
 //
 // Grids are vertex-based: vertex (i,j,k) of level l sits at
@@ -39,7 +39,7 @@ struct LevelSpec {
 struct GridSpec {
   Eigen::Vector3d bounds_min{-5.0, -5.0, -1.0};
   Eigen::Vector3d bounds_max{5.0, 5.0, 3.0};
-  // Default: the geometry grid of DESIGN.md (2 dense levels, 0.5 m and 0.1 m, 4 features).
+  // Default: the default geometry grid (2 dense levels, 0.5 m and 0.1 m, 4 features).
   std::vector<LevelSpec> levels{{0.5, 4, false}, {0.1, 4, false}};
 
   static GridSpec from_json(const Json& j, const std::string& path);
@@ -60,7 +60,7 @@ struct GridSpec {
   bool operator==(const GridSpec& o) const;
   bool operator!=(const GridSpec& o) const { return !(*this == o); }
 
-  // DESIGN.md defaults over the given bounds.
+  // the default levels over the given bounds.
   // Geometry (SDF): 2 dense levels 0.5 m / 0.1 m x 4 features (decoder input 8).
   static GridSpec default_sdf(const Eigen::Vector3d& bounds_min, const Eigen::Vector3d& bounds_max);
   // Vision-language: 2 sparse levels 0.5 m / 0.1 m x 64 features (decoder input 128).

@@ -9,11 +9,9 @@ namespace {
 
 bool valid_init_type(const std::string& t) { return t == "zeros" || t == "normal"; }
 
-std::string level_name(int l, const char* what) {
-  return "level" + std::to_string(l) + "_" + what;
-}
-
 }  // namespace
+
+std::string grid_level_name(int l, const char* what) { return "level" + std::to_string(l) + "_" + what; }
 
 GridInitConfig GridInitConfig::from_json(const Json& j, const std::string& path) {
   GridInitConfig c;
@@ -57,12 +55,12 @@ HierarchicalGridImpl::HierarchicalGridImpl(GridSpec spec, GridInitConfig init, t
     torch::Tensor f;
     if (ls.sparse) {
       f = torch::empty({0, ls.feature_dim}, torch::dtype(dtype));
-      index_[l] = register_buffer(level_name(l, "index"),
+      index_[l] = register_buffer(grid_level_name(l, "index"),
                                   torch::full({r[0], r[1], r[2]}, -1, torch::kInt32));
     } else {
       f = init_rows(spec_.num_vertices(l), ls.feature_dim, init_.type, init_.std).to(dtype);
     }
-    features_[l] = register_parameter(level_name(l, "features"), f);
+    features_[l] = register_parameter(grid_level_name(l, "features"), f);
   }
 }
 

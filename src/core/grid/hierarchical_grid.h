@@ -1,5 +1,5 @@
 // Hierarchical implicit feature grid (Definition 1, Sec. 4.1 of the paper;
-// DESIGN.md Sec. 3) as a torch::nn::Module.
+// docs/ARCHITECTURE.md) as a torch::nn::Module.
 //
 // Per level l (GridSpec, coarse to fine), with [X,Y,Z] = spec.resolution(l):
 //   dense:  parameter "level<l>_features" F_l [X*Y*Z, d_l]; vertex (x,y,z) is
@@ -33,6 +33,10 @@ struct GridInitConfig {
   Json to_json() const;
   void validate(const std::string& path) const;  // throws higs::Error
 };
+
+// Name of level l's tensor `what` in the module and in TorchScript exports:
+// "level<l>_<what>" (one definition, so exports never drift from the grid).
+std::string grid_level_name(int l, const char* what);
 
 struct LevelMemory {
   int64_t feature_rows = 0;   // N_l

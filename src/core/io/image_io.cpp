@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/base/error.h"
+#include "core/io/image_write.h"
 #include "core/base/file_util.h"
 #include "core/base/tensor_check.h"
 
@@ -51,22 +52,6 @@ void check_single_channel(const cv::Mat& m, const std::string& path, const char*
     throw Error(std::string(what) + " image '" + path + "' has " +
                 std::to_string(m.channels()) + " channels, expected 1");
   }
-}
-
-// Encodes with the codec chosen by the extension and writes atomically.
-void encode_and_write(const std::string& path, const cv::Mat& m) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  if (ext.empty()) throw Error("image path '" + path + "' has no extension (.png/.jpg)");
-  std::vector<int> params;
-  if (ext == ".jpg" || ext == ".jpeg") params = {cv::IMWRITE_JPEG_QUALITY, 95};
-  if (ext == ".png") params = {cv::IMWRITE_PNG_COMPRESSION, 3};
-  std::vector<uchar> buf;
-  try {
-    if (!cv::imencode(ext, m, buf, params)) throw Error("cannot encode image '" + path + "'");
-  } catch (const cv::Exception& e) {
-    throw Error("cannot encode image '" + path + "': " + e.what());
-  }
-  write_file_atomic(path, std::string(buf.begin(), buf.end()));
 }
 
 // A contiguous CPU tensor's memory viewed as a cv::Mat (no copy).
@@ -114,7 +99,7 @@ void write_depth_png(const std::string& path, const torch::Tensor& depth, double
       row[u] = (q > 0 && q <= 65535.0) ? static_cast<uint16_t>(q) : 0;
     }
   }
-  encode_and_write(path, m);
+  write_image_file(path, m);
 }
 
 torch::Tensor read_rgb(const std::string& path, int expect_width, int expect_height) {
@@ -144,7 +129,7 @@ void write_rgb(const std::string& path, const torch::Tensor& rgb) {
   auto t = rgb.cpu().contiguous();
   cv::Mat bgr;
   cv::cvtColor(as_mat(t, CV_8UC3), bgr, cv::COLOR_RGB2BGR);
-  encode_and_write(path, bgr);
+  write_image_file(path, bgr);
 }
 
 torch::Tensor read_instance_png(const std::string& path, int offset, int expect_width,
@@ -177,7 +162,7 @@ void write_instance_png(const std::string& path, const torch::Tensor& instance, 
   }
   cv::Mat m;
   as_mat(t, CV_32SC1).convertTo(m, CV_16U, 1.0, static_cast<double>(offset));
-  encode_and_write(path, m);
+  write_image_file(path, m);
 }
 
 torch::Tensor resize_rgb(const torch::Tensor& rgb, int width, int height) {

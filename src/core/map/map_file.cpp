@@ -4,6 +4,7 @@
 #include <ctime>
 #include <sstream>
 
+#include "core/base/clock.h"
 #include "core/base/error.h"
 #include "core/base/file_util.h"
 #include "core/base/version.h"
@@ -15,15 +16,6 @@ constexpr const char* kFormatName = "higs-map";
 
 std::string tensor_key(size_t submap, const std::string& grid, int level, const char* what) {
   return "s" + std::to_string(submap) + "." + grid + ".l" + std::to_string(level) + "." + what;
-}
-
-std::string utc_now() {
-  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
 }
 
 Json pose_to_json(const Eigen::Matrix4d& T) {

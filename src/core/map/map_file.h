@@ -1,4 +1,4 @@
-// The .higs map file (DESIGN.md Sec. 3): one torch serialize archive holding
+// The .higs map file (docs/ARCHITECTURE.md): one torch serialize archive holding
 // a JSON metadata record and the feature / lookup tensors of every submap.
 //
 // Archive keys:

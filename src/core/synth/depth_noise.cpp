@@ -14,7 +14,7 @@ namespace {
 // Counter-based standard normal for pixel `i`: identical whatever the thread split.
 double pixel_normal(uint64_t seed, int64_t i) {
   const uint64_t a = derive_seed(seed, static_cast<uint64_t>(2 * i));
-  const uint64_t b = mix64(a);
+  const uint64_t b = splitmix64(a);
   const double u1 = 1.0 - unit_double(a), u2 = unit_double(b);
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
 }

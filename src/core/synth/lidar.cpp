@@ -102,7 +102,7 @@ Frame LidarSimulator::scan(const Eigen::Matrix4d& T_world_sensor, int64_t index,
       double r = th[i];
       // Counter-based noise per beam: the same whatever the thread split.
       const uint64_t a = derive_seed(seed, static_cast<uint64_t>(j));
-      const double u1 = 1.0 - unit_double(a), u2 = unit_double(mix64(a)), u3 = unit_double(mix64(a + 1));
+      const double u1 = 1.0 - unit_double(a), u2 = unit_double(splitmix64(a)), u3 = unit_double(splitmix64(a + 1));
       if (std::isfinite(r)) r += config_.range_noise_m * std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
       const bool ok = std::isfinite(r) && r >= config_.min_range_m && r <= config_.max_range_m &&
                       u3 >= config_.dropout_prob;

@@ -10,30 +10,14 @@ namespace {
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 
+// Scalar spellings of the builders in synth/types.h, for the furniture tables below.
 Primitive box(double cx, double cy, double cz, double hx, double hy, double hz) {
-  Primitive p;
-  p.kind = PrimitiveKind::kBox;
-  p.center = Vector3d(cx, cy, cz);
-  p.half_extents = Vector3d(hx, hy, hz);
-  return p;
+  return make_box(Vector3d(cx, cy, cz), Vector3d(hx, hy, hz));
 }
-
 Primitive cylinder(double cx, double cy, double cz, double r, double hh) {
-  Primitive p;
-  p.kind = PrimitiveKind::kCylinder;
-  p.center = Vector3d(cx, cy, cz);
-  p.radius = r;
-  p.half_height = hh;
-  return p;
+  return make_cylinder(Vector3d(cx, cy, cz), r, hh);
 }
-
-Primitive sphere(double cx, double cy, double cz, double r) {
-  Primitive p;
-  p.kind = PrimitiveKind::kSphere;
-  p.center = Vector3d(cx, cy, cz);
-  p.radius = r;
-  return p;
-}
+Primitive sphere(double cx, double cy, double cz, double r) { return make_sphere(Vector3d(cx, cy, cz), r); }
 
 // Four legs of side `s` under a rectangle of half extents (hx, hy), height h.
 void add_legs(std::vector<Primitive>& parts, double hx, double hy, double s, double h) {

@@ -1,5 +1,5 @@
 // Drifting odometry beside ground-truth poses, for the synthetic world
-// (DESIGN.md Sec. 6) and for pose-noise experiments (the paper's encoders are
+// (docs/ARCHITECTURE.md) and for pose-noise experiments (the paper's encoders are
 // trained with simulated pose noise, App. B.2).
 //
 // Model: odometry integrates noisy relative motions,

@@ -13,32 +13,6 @@ namespace {
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 
-Primitive box(const Vector3d& c, const Vector3d& h, double yaw = 0.0) {
-  Primitive p;
-  p.kind = PrimitiveKind::kBox;
-  p.center = c;
-  p.half_extents = h;
-  p.yaw_rad = yaw;
-  return p;
-}
-
-Primitive cylinder(const Vector3d& c, double r, double hh) {
-  Primitive p;
-  p.kind = PrimitiveKind::kCylinder;
-  p.center = c;
-  p.radius = r;
-  p.half_height = hh;
-  return p;
-}
-
-Primitive sphere(const Vector3d& c, double r) {
-  Primitive p;
-  p.kind = PrimitiveKind::kSphere;
-  p.center = c;
-  p.radius = r;
-  return p;
-}
-
 class OutdoorBuilder {
  public:
   OutdoorBuilder(uint64_t seed, const OutdoorWorldConfig& cfg) : cfg_(cfg), rng_(derive_seed(seed, 21)) {
@@ -85,13 +59,13 @@ class OutdoorBuilder {
   void building(const Vector2d& lo, const Vector2d& hi) {
     const double h = height();
     const Vector2d c = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
-    std::vector<Primitive> parts{box(Vector3d(c.x(), c.y(), h / 2), Vector3d(half.x(), half.y(), h / 2))};
+    std::vector<Primitive> parts{make_box(Vector3d(c.x(), c.y(), h / 2), Vector3d(half.x(), half.y(), h / 2))};
     if (rng_.bernoulli(0.3)) {  // a set-back upper tier or a round tower on the roof
       const double h2 = rng_.uniform(3.0, 8.0);
       if (rng_.bernoulli(0.5)) {
-        parts.push_back(box(Vector3d(c.x(), c.y(), h + h2 / 2), Vector3d(half.x() * 0.6, half.y() * 0.6, h2 / 2)));
+        parts.push_back(make_box(Vector3d(c.x(), c.y(), h + h2 / 2), Vector3d(half.x() * 0.6, half.y() * 0.6, h2 / 2)));
       } else {
-        parts.push_back(cylinder(Vector3d(c.x(), c.y(), h + h2 / 2), 0.45 * std::min(half.x(), half.y()), h2 / 2));
+        parts.push_back(make_cylinder(Vector3d(c.x(), c.y(), h + h2 / 2), 0.45 * std::min(half.x(), half.y()), h2 / 2));
       }
     }
     const double g = rng_.uniform(0.45, 0.85);
@@ -125,8 +99,8 @@ class OutdoorBuilder {
   void tree(const Vector2d& p) {
     const double trunk = rng_.uniform(2.5, 4.0), crown = rng_.uniform(1.4, 2.2);
     add("tree", "green", Vector3d(0.2, 0.5, 0.2),
-        {cylinder(Vector3d(p.x(), p.y(), trunk / 2), 0.2, trunk / 2),
-         sphere(Vector3d(p.x(), p.y(), trunk + 0.6 * crown), crown)});
+        {make_cylinder(Vector3d(p.x(), p.y(), trunk / 2), 0.2, trunk / 2),
+         make_sphere(Vector3d(p.x(), p.y(), trunk + 0.6 * crown), crown)});
   }
 
   // Trees or poles on the pavement and parked cars along each side of a block.
@@ -148,7 +122,7 @@ class OutdoorBuilder {
         } else if (rng_.bernoulli(cfg_.pole_prob)) {
           const double h = rng_.uniform(4.0, 6.0);
           const Vector2d p = at(1.2);
-          add("pole", "gray", Vector3d(0.4, 0.4, 0.42), {cylinder(Vector3d(p.x(), p.y(), h / 2), 0.1, h / 2)});
+          add("pole", "gray", Vector3d(0.4, 0.4, 0.42), {make_cylinder(Vector3d(p.x(), p.y(), h / 2), 0.1, h / 2)});
         }
         if (rng_.bernoulli(cfg_.car_prob)) car(at(3.6), along_x ? 0.0 : kPi / 2);
       }
@@ -163,8 +137,8 @@ class OutdoorBuilder {
     const double dx = std::cos(yaw), dy = std::sin(yaw);
     const double shift = rng_.uniform(-0.4, 0.2);  // cabin towards the rear
     add("car", names[c], cols[c],
-        {box(Vector3d(p.x(), p.y(), 0.55), Vector3d(2.1, 0.9, 0.35), yaw),
-         box(Vector3d(p.x() + shift * dx, p.y() + shift * dy, 1.2), Vector3d(1.1, 0.8, 0.3), yaw)},
+        {make_box(Vector3d(p.x(), p.y(), 0.55), Vector3d(2.1, 0.9, 0.35), yaw),
+         make_box(Vector3d(p.x() + shift * dx, p.y() + shift * dy, 1.2), Vector3d(1.1, 0.8, 0.3), yaw)},
         yaw);
   }
 

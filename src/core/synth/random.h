@@ -7,24 +7,20 @@
 #include <cstdint>
 #include <random>
 
+#include "core/base/stable_random.h"
+
 namespace higs::synth {
 
-// SplitMix64 finaliser (Steele, Lea, Flood 2014): a bijective 64-bit mix used
-// to derive independent seeds and counter-based per-pixel random values.
-inline uint64_t mix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+// SplitMix64 (core/base/stable_random.h) also derives independent seeds and
+// counter-based per-pixel random values here.
+using higs::splitmix64;
+using higs::unit_double;
 
 // Seed of a sub-stream `stream` of `seed` (e.g. frame index, object index).
 inline uint64_t derive_seed(uint64_t seed, uint64_t stream) {
-  return mix64(seed ^ mix64(stream + 0x632BE59BD9B4E019ull));
+  return splitmix64(seed ^ splitmix64(stream + 0x632BE59BD9B4E019ull));
 }
 
-// Uniform double in [0,1) from the top 53 bits of a 64-bit word.
-inline double unit_double(uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
 
 class Rng {
  public:

@@ -131,13 +131,15 @@ void intersect_part(const FlatPart& p, const double o[3], const double d[3], dou
   hit.n[2] = n[2];
 }
 
+}  // namespace
+
+// Outside the unnamed namespace: RayCaster::Impl (declared in the header)
+// holds these nodes.
 struct BvhNode {
   double lo[3], hi[3];
   int left = -1, right = -1;  // children (interior)
   int first = 0, count = 0;   // range in order (leaf)
 };
-
-}  // namespace
 
 struct RayCaster::Impl {
   SynthGeometry geometry;

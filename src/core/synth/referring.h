@@ -1,5 +1,5 @@
 // Sr3D/Nr3D-style referring expressions over a synthetic IndoorScene
-// (DESIGN.md Sec. 6; the paper grounds Sr3D, Nr3D and ScanRefer queries,
+// (docs/ARCHITECTURE.md; the paper grounds Sr3D, Nr3D and ScanRefer queries,
 // Sec. 4.3 and the evaluation). Only unambiguous expressions are produced:
 // exactly one object with the target's name satisfies the relation, every
 // other one clearly does not (a margin keeps borderline cases out), at least

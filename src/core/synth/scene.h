@@ -1,4 +1,4 @@
-// Seeded procedural indoor scenes (DESIGN.md Sec. 6): one box room, an
+// Seeded procedural indoor scenes (docs/ARCHITECTURE.md): one box room, an
 // L-shaped room (union of two overlapping boxes) or two rooms joined by a
 // doorway, furnished with 8-20 objects of >= 12 categories built from
 // primitives, standing on the floor or on other objects, never

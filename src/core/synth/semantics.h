@@ -1,4 +1,4 @@
-// Simulated vision-language features for the synthetic world (DESIGN.md Sec. 6).
+// Simulated vision-language features for the synthetic world (docs/ARCHITECTURE.md).
 //
 // No CLIP/SAM model can run here, so every word of a small vocabulary gets a
 // fixed, seeded unit embedding, and an object's feature is a noisy mix of its

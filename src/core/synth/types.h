@@ -23,6 +23,34 @@ struct Primitive {
   double yaw_rad = 0.0;
 };
 
+// The three primitive builders of the scene generators (indoor and outdoor).
+inline Primitive make_box(const Eigen::Vector3d& center, const Eigen::Vector3d& half_extents,
+                          double yaw_rad = 0.0) {
+  Primitive p;
+  p.kind = PrimitiveKind::kBox;
+  p.center = center;
+  p.half_extents = half_extents;
+  p.yaw_rad = yaw_rad;
+  return p;
+}
+
+inline Primitive make_cylinder(const Eigen::Vector3d& center, double radius, double half_height) {
+  Primitive p;
+  p.kind = PrimitiveKind::kCylinder;
+  p.center = center;
+  p.radius = radius;
+  p.half_height = half_height;
+  return p;
+}
+
+inline Primitive make_sphere(const Eigen::Vector3d& center, double radius) {
+  Primitive p;
+  p.kind = PrimitiveKind::kSphere;
+  p.center = center;
+  p.radius = radius;
+  return p;
+}
+
 struct SynthObject {
   int instance_id = -1;   // >= 0, unique in the scene; pixels of this object carry it
   std::string category;   // "table", "chair", ...

@@ -8,7 +8,7 @@
 #include <set>
 
 #include "core/base/error.h"
-#include "core/viz/image_write.h"
+#include "core/io/image_write.h"
 
 namespace higs {
 namespace {

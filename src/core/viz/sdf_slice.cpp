@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/base/error.h"
-#include "core/viz/image_write.h"
+#include "core/io/image_write.h"
 #include "core/base/tensor_check.h"
 
 namespace higs {

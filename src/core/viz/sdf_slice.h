@@ -14,10 +14,9 @@
 #include <functional>
 #include <string>
 
-namespace higs {
+#include "core/base/point_function.h"
 
-// points: [N,3] float32, world -> [N] (SDF values, or bool validity).
-using PointFunction = std::function<torch::Tensor(const torch::Tensor& points)>;
+namespace higs {
 
 // Pixel geometry of a slice: column c, row r has its centre at
 // x = bounds_min.x + (c + 0.5) * pixel, y = bounds_max.y - (r + 0.5) * pixel

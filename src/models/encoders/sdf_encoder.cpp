@@ -79,4 +79,12 @@ SdfEncoder load_sdf_encoder(const std::string& path, torch::Device device) {
   return encoder;
 }
 
+std::string sdf_encoder_file_name(size_t level) { return "sdf_encoder_l" + std::to_string(level + 1) + ".pt"; }
+
+std::vector<SdfEncoder> load_sdf_encoders(const std::string& dir, size_t levels) {
+  std::vector<SdfEncoder> encoders;
+  for (size_t l = 0; l < levels; ++l) encoders.push_back(load_sdf_encoder(dir + "/" + sdf_encoder_file_name(l)));
+  return encoders;
+}
+
 }  // namespace higs

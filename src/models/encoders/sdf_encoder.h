@@ -59,4 +59,11 @@ TORCH_MODULE(SdfEncoder);
 void save_sdf_encoder(const std::string& path, SdfEncoder& encoder);
 SdfEncoder load_sdf_encoder(const std::string& path, torch::Device device = torch::kCPU);
 
+// "sdf_encoder_l<level + 1>.pt": the file name of level `level`'s encoder.
+std::string sdf_encoder_file_name(size_t level);
+
+// The initialisation encoders of a `levels`-level grid, coarse first:
+// DIR/sdf_encoder_l1.pt .. DIR/sdf_encoder_l<levels>.pt.
+std::vector<SdfEncoder> load_sdf_encoders(const std::string& dir, size_t levels);
+
 }  // namespace higs

@@ -72,10 +72,6 @@ def sdf_and_gradient(self, points: Tensor) -> Tuple[Tensor, Tensor]:
     return sdf.detach(), g
 )JIT";
 
-std::string level_name(int l, const char* what) {
-  return "level" + std::to_string(l) + "_" + what;
-}
-
 // The generated body of features(): one _level call per level, constants
 // (strides, sparsity, disabled levels) written into the source.
 std::string features_source(const HierarchicalGridImpl& grid) {
@@ -94,9 +90,9 @@ std::string features_source(const HierarchicalGridImpl& grid) {
         << "], dtype=p.dtype, device=p.device)\n";
       continue;
     }
-    s << "self._level(p, inside, self." << level_name(l, "features") << ", self."
-      << level_name(l, "index") << ", self." << level_name(l, "voxel") << ", self."
-      << level_name(l, "last_cell") << ", " << r[1] * r[2] << ", " << r[2] << ", "
+    s << "self._level(p, inside, self." << grid_level_name(l, "features") << ", self."
+      << grid_level_name(l, "index") << ", self." << grid_level_name(l, "voxel") << ", self."
+      << grid_level_name(l, "last_cell") << ", " << r[1] * r[2] << ", " << r[2] << ", "
       << (ls.sparse ? "True" : "False") << ")\n";
   }
   s << "    return torch.cat([";
@@ -183,11 +179,11 @@ torch::jit::Module make_torchscript_map(const SdfMap& map) {
   for (int l = 0; l < spec.num_levels(); ++l) {
     const auto r = spec.resolution(l);
     const LevelSpec& ls = spec.levels[l];
-    m.register_parameter(level_name(l, "features"), frozen_copy(grid.level_features(l)), false);
-    m.register_buffer(level_name(l, "index"), ls.sparse ? frozen_copy(grid.level_index(l))
+    m.register_parameter(grid_level_name(l, "features"), frozen_copy(grid.level_features(l)), false);
+    m.register_buffer(grid_level_name(l, "index"), ls.sparse ? frozen_copy(grid.level_index(l))
                                                         : torch::zeros({0}, torch::kInt32));
-    m.register_buffer(level_name(l, "voxel"), torch::full({3}, ls.voxel_size_m, dtype));
-    m.register_buffer(level_name(l, "last_cell"),
+    m.register_buffer(grid_level_name(l, "voxel"), torch::full({3}, ls.voxel_size_m, dtype));
+    m.register_buffer(grid_level_name(l, "last_cell"),
                       torch::tensor({double(r[0] - 2), double(r[1] - 2), double(r[2] - 2)},
                                     torch::kFloat64)
                           .to(dtype));

@@ -1,4 +1,4 @@
-// TorchScript export of SDF maps and SDF decoders (DESIGN.md Sec. 7): a
+// TorchScript export of SDF maps and SDF decoders (docs/ARCHITECTURE.md): a
 // torch::jit::Module whose parameters and buffers are copies of the C++
 // module's tensors and whose methods are TorchScript source compiled with
 // Module::define(). The saved file needs nothing of HIGS to run: Python's

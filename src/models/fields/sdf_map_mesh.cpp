@@ -1,34 +1,90 @@
 #include "models/fields/sdf_map_mesh.h"
 
-#include "core/geometry/eigen_bridge.h"
 #include "core/base/error.h"
+#include "core/geometry/eigen_bridge.h"
 
 namespace higs {
+namespace {
 
-TriangleMesh extract_sdf_map_mesh(const SdfMap& map, const MarchingCubesConfig& config) {
+// Vertex positions of a lattice [X*Y*Z, 3] (x slowest), float32.
+torch::Tensor lattice_points(const Eigen::Vector3d& origin, double v, const std::array<int64_t, 3>& r) {
+  const auto f = torch::TensorOptions().dtype(torch::kFloat32);
+  auto gx = torch::arange(r[0], f) * float(v) + float(origin.x());
+  auto gy = torch::arange(r[1], f) * float(v) + float(origin.y());
+  auto gz = torch::arange(r[2], f) * float(v) + float(origin.z());
+  auto g = torch::meshgrid({gx, gy, gz}, "ij");
+  return torch::stack({g[0], g[1], g[2]}, 3).reshape({-1, 3});
+}
+
+}  // namespace
+
+TriangleMesh extract_sdf_map_mesh(const SdfMap& map, const MarchingCubesConfig& config, double band_m) {
   if (!map.field) throw Error("extract_sdf_map_mesh: the map has no SDF field");
   torch::NoGradGuard no_grad;
   SdfField field = map.field;  // the holder's non-const accessors; same module
-  const GridSpec& spec = field->grid()->spec();
-  const Eigen::Matrix4d& T = map.field->T_world_submap();
+  const Eigen::Matrix4d& T = field->T_world_submap();
+  if (T.isIdentity()) {
+    return extract_field_mesh([field](const torch::Tensor& p) mutable { return field->sdf_no_grad(p); },
+                              field->grid()->spec(), map.observed, config, band_m);
+  }
   // The lattice lives in the submap frame (axis-aligned with the grid), so
   // the field is sampled at world points R p + t.
   const torch::Tensor R = to_tensor(Eigen::Matrix3d(T.topLeftCorner<3, 3>()), torch::kFloat32);
   const torch::Tensor t =
       torch::tensor({T(0, 3), T(1, 3), T(2, 3)}, torch::kFloat64).to(torch::kFloat32);
-  const SdfFunction fn = [&](const torch::Tensor& p_submap) {
-    const torch::Tensor p_world = torch::addmm(t, p_submap, R.t());
-    SdfBatch b;
-    b.sdf = field->sdf_no_grad(p_world, config.chunk_vertices);
-    if (map.observed) b.valid = observed_mask(map, p_world);
-    return b;
+  const PointFunction sdf_submap = [&](const torch::Tensor& p_submap) {
+    return field->sdf_no_grad(torch::addmm(t, p_submap, R.t()));
   };
-  TriangleMesh mesh = extract_mesh(fn, spec.bounds_min, spec.bounds_max, config);
+  TriangleMesh mesh = extract_field_mesh(sdf_submap, field->grid()->spec(), map.observed, config, band_m);
   if (mesh.num_vertices() > 0) {
     mesh.vertices = torch::addmm(t, mesh.vertices, R.t());
     if (mesh.normals.defined()) mesh.normals = torch::matmul(mesh.normals, R.t());
   }
   return mesh;
+}
+
+TriangleMesh extract_field_mesh(const PointFunction& sdf_fn, const GridSpec& spec,
+                                const HierarchicalGrid& observed, const MarchingCubesConfig& config,
+                                double band_m) {
+  torch::NoGradGuard no_grad;
+  GridSpec coarse;
+  coarse.bounds_min = spec.bounds_min;
+  coarse.bounds_max = spec.bounds_max;
+  coarse.levels = {observed ? observed->spec().levels[0] : LevelSpec{spec.levels.back().voxel_size_m, 1, false}};
+  const double v = coarse.levels[0].voxel_size_m;
+  const auto r = coarse.resolution(0);
+  const double band = band_m > 0 ? band_m : 2.0 * v;
+
+  // Coarse decode, then per-cell flags [X-1,Y-1,Z-1] via 2x2x2 pooling.
+  const auto sdf = sdf_fn(lattice_points(coarse.bounds_min, v, r)).reshape({1, 1, r[0], r[1], r[2]});
+  const auto near = ((sdf - config.iso).abs() < band).to(torch::kFloat32);
+  auto cell_near = torch::max_pool3d(near, {2, 2, 2}, {1, 1, 1});
+  cell_near = torch::max_pool3d(cell_near, {3, 3, 3}, {1, 1, 1}, {1, 1, 1});  // one-cell dilation
+  torch::Tensor cell_obs = torch::ones_like(cell_near);
+  if (observed) {
+    const auto obs = observed->level_features(0).detach().reshape({1, 1, r[0], r[1], r[2]});
+    cell_obs = -torch::max_pool3d(-(obs > 0.5).to(torch::kFloat32), {2, 2, 2}, {1, 1, 1});
+  }
+  const auto candidate = (cell_near > 0.5).logical_and(cell_obs > 0.5).reshape({-1}).contiguous();
+  const std::array<int64_t, 3> cells{r[0] - 1, r[1] - 1, r[2] - 1};
+  const auto origin = torch::tensor({float(spec.bounds_min.x()), float(spec.bounds_min.y()),
+                                     float(spec.bounds_min.z())});
+  const auto last = torch::tensor({cells[0] - 1, cells[1] - 1, cells[2] - 1}, torch::kInt64);
+
+  const SdfFunction fn = [&](const torch::Tensor& points) {
+    auto c = ((points - origin) / float(v)).floor().to(torch::kInt64);
+    const auto inside = (c >= 0).all(1).logical_and((c <= last + 1).all(1));
+    c = torch::minimum(c.clamp_min(0), last);
+    const auto idx = c.select(1, 0) * (cells[1] * cells[2]) + c.select(1, 1) * cells[2] + c.select(1, 2);
+    const auto valid = candidate.index_select(0, idx).logical_and(inside);
+    SdfBatch b;
+    b.sdf = torch::ones({points.size(0)}, torch::kFloat32);
+    const auto sel = valid.nonzero().squeeze(1);
+    if (sel.size(0) > 0) b.sdf.index_put_({sel}, sdf_fn(points.index_select(0, sel)));
+    b.valid = valid;
+    return b;
+  };
+  return extract_mesh(fn, spec.bounds_min, spec.bounds_max, config);
 }
 
 }  // namespace higs

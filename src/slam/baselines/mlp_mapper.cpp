@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "slam/mapping/observed_grid.h"
+#include "slam/sdf/observed_grid.h"
 
 namespace higs {
 

@@ -1,5 +1,7 @@
 #include "slam/baselines/tsdf_fusion.h"
 
+#include "core/base/error.h"
+
 #include <ATen/Parallel.h>
 
 #include <Eigen/Geometry>
@@ -195,6 +197,21 @@ TriangleMesh TsdfVolume::extract_mesh() const {
 
 int64_t TsdfVolume::memory_bytes() const {
   return static_cast<int64_t>(tsdf_.nbytes() + weight_.nbytes());
+}
+
+int64_t TsdfVolume::allocated_blocks(int64_t block) const {
+  if (block < 1) throw Error("TsdfVolume::allocated_blocks: block must be >= 1, got " + std::to_string(block));
+  torch::NoGradGuard no_grad;
+  // A block is allocated when any of its voxels holds data: max over each
+  // block (ceil mode keeps the partial blocks at the far faces).
+  const torch::Tensor w = (weight_ > 0).to(torch::kFloat32).unsqueeze(0).unsqueeze(0);
+  const torch::Tensor any = torch::max_pool3d(w, {block, block, block}, {block, block, block}, {0, 0, 0},
+                                              {1, 1, 1}, /*ceil_mode=*/true);
+  return (any > 0.5).sum().item<int64_t>();
+}
+
+int64_t TsdfVolume::block_sparse_memory_bytes(int64_t block) const {
+  return allocated_blocks(block) * block * block * block * int64_t(2 * sizeof(float));
 }
 
 TsdfVolume fuse_frames(const std::vector<Frame>& frames, const TsdfFusionConfig& config) {

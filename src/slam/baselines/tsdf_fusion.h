@@ -58,8 +58,16 @@ class TsdfVolume {
   // vertices [V,3] float32 world, faces oriented towards free space.
   TriangleMesh extract_mesh() const;
 
-  // Bytes of the tsdf and weight arrays as allocated.
+  // Bytes of the dense tsdf and weight arrays as allocated here (the whole
+  // box; no TSDF user stores a room this way, so reports use the next one).
   int64_t memory_bytes() const;
+
+  // What a block-sparse TSDF (voxblox, Open3D's VoxelBlockGrid) stores of the
+  // same field: the `block`^3-voxel blocks (aligned to the lattice origin)
+  // that hold a voxel with weight > 0. Bytes = blocks x block^3 x 8 (tsdf and
+  // weight float32); the block index itself is not counted.
+  int64_t allocated_blocks(int64_t block = 8) const;
+  int64_t block_sparse_memory_bytes(int64_t block = 8) const;
 
   const torch::Tensor& tsdf() const { return tsdf_; }      // [nx,ny,nz] float32, metres
   const torch::Tensor& weight() const { return weight_; }  // [nx,ny,nz] float32

@@ -1,5 +1,5 @@
 // GridSpec for a local map: the axis-aligned box around the observed points
-// plus a margin, with the DESIGN.md geometry levels by default (dense
+// plus a margin, with the default geometry levels by default (dense
 // 0.5 m / 0.1 m, 4 features each; Sec. 4.1.3 of the paper).
 #pragma once
 #include <torch/types.h>

@@ -7,8 +7,8 @@
 #include <cmath>
 
 #include "core/base/error.h"
-#include "core/base/stopwatch.h"
-#include "slam/mapping/observed_grid.h"
+#include "core/base/clock.h"
+#include "slam/sdf/observed_grid.h"
 #include "slam/mapping/sdf_encoder_init.h"
 
 namespace higs {

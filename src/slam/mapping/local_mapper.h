@@ -1,4 +1,4 @@
-// Local SDF mapping (Algorithm 1 of the paper; DESIGN.md Sec. 5): from posed
+// Local SDF mapping (Algorithm 1 of the paper; docs/ARCHITECTURE.md): from posed
 // depth frames, build a grid covering the observed points, start its
 // features from the encoders' prediction ("full") or at random ("no-e",
 // "no-ed"), then optimise them with Adam through

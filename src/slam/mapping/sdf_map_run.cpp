@@ -1,19 +1,17 @@
 #include "slam/mapping/sdf_map_run.h"
 
-#include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <cmath>
 
 #include "core/base/error.h"
 #include "core/base/progress.h"
-#include "core/base/stopwatch.h"
+#include "core/base/clock.h"
 
 namespace higs {
 namespace {
 
 // Non-finite values become null (JSON has no inf).
-Json number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 }  // namespace
 
@@ -78,9 +76,9 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
   out.map.observed = out.mapping.observed;
 
   t0 = Clock::now();
-  ObservedMeshConfig mesh_config;
+  MarchingCubesConfig mesh_config;
   mesh_config.voxel_size_m = c.mesh_voxel_m;
-  out.mesh = extract_observed_mesh(out.map, mesh_config);
+  out.mesh = extract_sdf_map_mesh(out.map, mesh_config);
   breakdown["meshing"] = seconds_since(t0);
 
   Json& m = out.metrics;
@@ -90,9 +88,9 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
     const auto observed = bank.surface_points(c.eval_observed_points, c.mapping.seed + 1);
     const ReconstructionMetrics r = evaluate_mesh_observed(out.mesh, *gt->mesh, c.metrics, observed);
     breakdown["evaluation"] = seconds_since(t0);
-    m["chamfer_l1_m"] = number(r.chamfer_l1_m);
-    m["accuracy_m"] = number(r.accuracy_m);
-    m["completeness_m"] = number(r.completeness_m);
+    m["chamfer_l1_m"] = finite_or_null(r.chamfer_l1_m);
+    m["accuracy_m"] = finite_or_null(r.accuracy_m);
+    m["completeness_m"] = finite_or_null(r.completeness_m);
     m["precision"] = r.precision;
     m["recall"] = r.recall;
     m["fscore"] = r.fscore;

@@ -20,7 +20,7 @@
 #include "core/mesh/mesh_metrics.h"
 #include "models/fields/sdf_map_io.h"
 #include "slam/mapping/local_mapper.h"
-#include "slam/mapping/observed_mesh.h"
+#include "models/fields/sdf_map_mesh.h"
 
 namespace higs {
 

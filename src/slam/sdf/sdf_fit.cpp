@@ -9,7 +9,7 @@
 
 #include "core/base/error.h"
 #include "core/base/progress.h"
-#include "core/base/stopwatch.h"
+#include "core/base/clock.h"
 
 namespace higs {
 namespace {

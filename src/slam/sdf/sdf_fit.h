@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "core/base/config.h"
-#include "slam/mapping/observed_grid.h"
+#include "slam/sdf/observed_grid.h"
 #include "slam/sdf/ray_bank.h"
 #include "slam/sdf/sdf_loss.h"
 #include "slam/sdf/sdf_sampling.h"

@@ -1,5 +1,5 @@
-// SDF mapping cost of Sec. 4.1 of the paper (Eq. 4-7, after iSDF; DESIGN.md
-// Sec. 4) for predictions h at samples with ray bounds b (sdf_sampling.h):
+// SDF mapping cost of Sec. 4.1 of the paper (Eq. 4-7, after iSDF; data flow in
+// docs/ARCHITECTURE.md) for predictions h at samples with ray bounds b (sdf_sampling.h):
 //   near surface (b < truncation_m):  c_sdf = surface_weight * |h - b|            (Eq. 4)
 //   free space   (b >= truncation_m): c_lo  = max(exp(beta (b_lo - h)) - 1, 0)    (Eq. 5)
 //                                      c_up  = max(h - b_up, 0)                    (Eq. 6)

@@ -1,5 +1,5 @@
 // SDF supervision samples along depth rays, after iSDF (Ortiz et al., RSS
-// 2022), as Sec. 4.1 of the paper uses them (DESIGN.md Sec. 4). Per frame
+// 2022), as Sec. 4.1 of the paper uses them (docs/ARCHITECTURE.md). Per frame
 // `rays_per_frame` rays are drawn among the pixels (or LiDAR points) with
 // valid depth; along each ray with measured depth D the samples are
 //   - one at the measured surface (z = D),

@@ -10,7 +10,7 @@
 #include "core/base/error.h"
 #include "core/base/file_util.h"
 #include "core/base/progress.h"
-#include "core/base/stopwatch.h"
+#include "core/base/clock.h"
 #include "slam/mapping/local_mapper.h"
 #include "slam/sdf/ray_bank.h"
 #include "train/common/checkpoint_file.h"

@@ -1,4 +1,4 @@
-// Pre-training of the SDF decoder (App. B.1 of the paper; DESIGN.md Sec. 5):
+// Pre-training of the SDF decoder (App. B.1 of the paper; docs/ARCHITECTURE.md):
 // many synthetic rooms share one decoder, each room has its own feature grid;
 // decoder and grids are optimised jointly under the mapping cost of Sec. 4.1
 // with Adam, coarse to fine (only the coarse level for the first

@@ -11,7 +11,7 @@
 #include "core/grid/grid_query.h"
 #include "core/geometry/lie.h"
 #include "core/base/progress.h"
-#include "core/base/stopwatch.h"
+#include "core/base/clock.h"
 #include "slam/mapping/local_mapper.h"
 #include "slam/mapping/sdf_encoder_init.h"
 #include "train/common/checkpoint_file.h"

@@ -1,5 +1,5 @@
 // Pre-training of the SDF initialisation encoders (Sec. 4.2, Eq. 17 and App.
-// B.2 of the paper; DESIGN.md Sec. 5): level by level, coarse to fine, each
+// B.2 of the paper; docs/ARCHITECTURE.md): level by level, coarse to fine, each
 // encoder E_l learns to predict F_l from the residuals of the levels before
 // it (slam/sdf_encoder_init.h) so that the frozen pre-trained decoder fits
 // the room's samples: loss = the mapping cost (Sec. 4.1) of

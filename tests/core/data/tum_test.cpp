@@ -1,4 +1,5 @@
 #include "core/data/tum.h"
+#include "core/geometry/trajectory.h"
 
 #include <gtest/gtest.h>
 
@@ -10,15 +11,6 @@
 
 namespace higs {
 namespace {
-
-std::string tum_line(double t, const Eigen::Matrix4d& T) {
-  double tq[7];
-  pose_to_tum(T, tq);
-  char buf[256];
-  std::snprintf(buf, sizeof(buf), "%.4f %.9f %.9f %.9f %.12f %.12f %.12f %.12f\n", t, tq[0], tq[1],
-                tq[2], tq[3], tq[4], tq[5], tq[6]);
-  return buf;
-}
 
 // 4 depth frames at 30 Hz, colour 5 ms later (the last one 50 ms off),
 // ground truth at 10 Hz from t = 0.02 s (so depth frame 0 has no pose).
@@ -37,11 +29,14 @@ std::string write_tum_fixture(const std::string& name) {
     depth_txt += std::to_string(t) + " " + d + "\n";
     rgb_txt += std::to_string(tc) + " " + c + "\n";
   }
-  std::string gt = "# ground truth trajectory\n# timestamp tx ty tz qx qy qz qw\n";
-  for (int k = 0; k < 5; ++k) gt += tum_line(100.02 + 0.1 * k, test::fixture_pose(k));
+  Trajectory gt;
+  for (int k = 0; k < 5; ++k) {
+    gt.timestamps_s.push_back(100.02 + 0.1 * k);
+    gt.T_world_sensor.push_back(test::fixture_pose(k));
+  }
   test::write_text(dir + "/depth.txt", depth_txt);
   test::write_text(dir + "/rgb.txt", rgb_txt);
-  test::write_text(dir + "/groundtruth.txt", gt);
+  write_tum_trajectory(dir + "/groundtruth.txt", gt);
   test::write_text(dir + "/intrinsics.json",
                    R"({"width": 16, "height": 12, "fx": 12.5, "fy": 12.0, "cx": 7.5, "cy": 5.5})");
   return dir;

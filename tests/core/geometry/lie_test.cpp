@@ -83,7 +83,9 @@ TEST(So3, LogInvertsExpNearZeroAndNearPi) {
     const double err = max_abs(w2[i] - w[i]);
     EXPECT_LT(err, 1e-12) << "angle " << kAngles[i];
     // Relative accuracy matters for the tiny angles.
-    if (kAngles[i] > 0) EXPECT_LT(err / kAngles[i], 1e-7) << "angle " << kAngles[i];
+    if (kAngles[i] > 0) {
+      EXPECT_LT(err / kAngles[i], 1e-7) << "angle " << kAngles[i];
+    }
   }
 }
 

@@ -213,7 +213,9 @@ TEST(SynthTrajectory, ClearSmoothAndTimed) {
           EXPECT_LT(step, 0.2) << type;
           // At most ~7 deg per frame, and smooth: the turn rate changes gently.
           EXPECT_LT(turn, 0.12) << type;
-          if (prev_turn >= 0) EXPECT_LT(std::abs(turn - prev_turn), 0.02) << type;
+          if (prev_turn >= 0) {
+            EXPECT_LT(std::abs(turn - prev_turn), 0.02) << type;
+          }
           prev_turn = turn;
         }
       }

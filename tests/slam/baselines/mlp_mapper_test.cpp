@@ -5,7 +5,7 @@
 
 #include "slam/mapping/local_mapper.h"
 #include "slam/baselines/mlp_mapper.h"
-#include "slam/mapping/observed_mesh.h"
+#include "models/fields/sdf_map_mesh.h"
 #include "support/test_decoders.h"
 #include "support/room_fixtures.h"
 
@@ -67,11 +67,11 @@ TEST(ObservedMesh, FieldPathMatchesTheMapPath) {
   SdfMap map;
   map.field = m.field;
   map.observed = m.observed;
-  ObservedMeshConfig mc;
+  MarchingCubesConfig mc;
   mc.voxel_size_m = 0.05;
-  const TriangleMesh a = extract_observed_mesh(map, mc);
+  const TriangleMesh a = extract_sdf_map_mesh(map, mc);
   SdfField field = m.field;
-  const TriangleMesh b = extract_observed_mesh(
+  const TriangleMesh b = extract_field_mesh(
       [field](const torch::Tensor& p) mutable { return field->sdf_no_grad(p); }, field->grid()->spec(),
       m.observed, mc);
   ASSERT_GT(a.num_faces(), 0);

@@ -4,7 +4,7 @@
 
 #include "models/fields/sdf_map_io.h"
 #include "slam/mapping/local_mapper.h"
-#include "slam/mapping/observed_grid.h"
+#include "slam/sdf/observed_grid.h"
 #include "support/test_decoders.h"
 #include "support/room_fixtures.h"
 

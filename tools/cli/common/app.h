@@ -18,9 +18,10 @@ struct CommonOptions {
   std::string config_file;
   std::vector<std::string> overrides;  // --set key.path=value
   bool quiet = false;
+  bool verbose = false;
 };
 
-// Adds --threads, --config, --set, --quiet and --version to `app`.
+// Adds --threads, --config, --set, --quiet, --verbose and --version to `app`.
 void add_common_options(CLI::App& app, CommonOptions& opts);
 
 // Applies thread count and log level. Call once after parsing.
@@ -43,6 +44,10 @@ void init_app(CLI::App& app, AppState& state);
 // Parses argv, applies the runtime settings and runs the chosen action;
 // prints any error as one line and returns the exit code.
 int run_app(CLI::App& app, AppState& state, int argc, char** argv);
+
+// Runs body() and turns an exception into one line "NAME: error: ..." on
+// stderr and exit code 1 (the executables' and benchmarks' error handling).
+int run_guarded(const std::string& name, const std::function<int()>& body);
 
 std::string version_string();
 

@@ -3,6 +3,7 @@
 #include <ctime>
 #include <filesystem>
 
+#include "core/base/clock.h"
 #include "core/base/error.h"
 #include "core/base/file_util.h"
 #include "core/base/version.h"
@@ -22,13 +23,6 @@ std::string command_line() {
   for (char ch : raw) out += ch == '\0' ? ' ' : ch;
   while (!out.empty() && out.back() == ' ') out.pop_back();
   return out;
-}
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char b[32];
-  std::strftime(b, sizeof(b), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return b;
 }
 
 }  // namespace

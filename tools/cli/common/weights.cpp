@@ -42,13 +42,13 @@ std::string recorded_path(const std::string& path) {
   return rel.string();
 }
 
-std::vector<SdfEncoder> load_sdf_encoders(const std::string& dir, size_t levels) {
-  std::vector<SdfEncoder> encoders;
+std::string sdf_encoder_dir_or_shipped(const std::string& dir, size_t levels) {
+  if (!dir.empty()) return dir;
+  std::string shipped;
   for (size_t l = 0; l < levels; ++l) {
-    const std::string file = "sdf_encoder_l" + std::to_string(l + 1) + ".pt";
-    encoders.push_back(load_sdf_encoder(dir.empty() ? default_weights_path(file) : dir + "/" + file));
+    shipped = std::filesystem::path(default_weights_path(sdf_encoder_file_name(l))).parent_path().string();
   }
-  return encoders;
+  return shipped;
 }
 
 }  // namespace higs::cli

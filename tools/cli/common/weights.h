@@ -18,9 +18,9 @@ std::string default_weights_path(const std::string& file);
 // unchanged, so that records do not carry one machine's folders.
 std::string recorded_path(const std::string& path);
 
-// The SDF initialisation encoders of a `levels`-level grid:
-// DIR/sdf_encoder_l1.pt (coarse) .. l<levels>.pt, or the shipped ones when
-// `dir` is empty.
-std::vector<SdfEncoder> load_sdf_encoders(const std::string& dir, size_t levels);
+// `dir`, or the folder of the shipped SDF encoders of a `levels`-level grid
+// when it is empty (each file checked as default_weights_path does); for
+// higs::load_sdf_encoders.
+std::string sdf_encoder_dir_or_shipped(const std::string& dir, size_t levels);
 
 }  // namespace higs::cli

@@ -1,6 +1,5 @@
 // higs_infer eval: reconstruction metrics of a mesh against a ground-truth
 // mesh (core/mesh_metrics.h), optionally restricted to observed space.
-#include <spdlog/spdlog.h>
 
 #include <cstdio>
 #include <memory>

@@ -49,16 +49,11 @@ void write_map_slice(const std::string& path, const SdfMap& map, double z_m) {
 // other spec goes through open_dataset.
 std::unique_ptr<Dataset> open_for_mapping(const std::string& spec, const Json& doc,
                                           Json& synth_config) {
-  if (spec.rfind("synth:", 0) != 0) return open_dataset(spec);
+  const auto synth = parse_synth_spec(spec);
+  if (!synth) return open_dataset(spec);
   SynthDatasetConfig c = SynthDatasetConfig::from_json(doc.value("synth", Json::object()), "synth");
-  const std::string rest = spec.substr(6);
-  const auto colon = rest.find(':');
-  try {
-    c.seed = std::stoull(rest.substr(0, colon));
-    if (colon != std::string::npos) c.frames = std::stoll(rest.substr(colon + 1));
-  } catch (const std::exception&) {
-    throw Error("dataset spec '" + spec + "': expected synth:SEED[:FRAMES]");
-  }
+  c.seed = synth->seed;
+  if (synth->frames > 0) c.frames = synth->frames;
   c.features = false;  // geometry only: mapping never reads the features
   c.utterances = false;
   c.validate("synth");
@@ -76,7 +71,8 @@ Json run_map(const AppState& state, const MapOptions& o) {
   SdfDecoder decoder = load_sdf_decoder(decoder_path);
   std::vector<SdfEncoder> encoders;
   if (config.mapping.initialisation == "full") {
-    encoders = load_sdf_encoders(o.encoder_dir, config.mapping.grid.levels.size());
+    const size_t levels = config.mapping.grid.levels.size();
+    encoders = load_sdf_encoders(sdf_encoder_dir_or_shipped(o.encoder_dir, levels), levels);
   }
 
   Json synth_config;
@@ -148,7 +144,9 @@ void add_map_command(CLI::App& app, AppState& state) {
   auto o = std::make_shared<MapOptions>();
   CLI::App* cmd = app.add_subcommand(
       "map", "Map posed depth frames into an SDF map; write map.higs, mesh.ply, metrics.json");
-  cmd->add_option("--dataset", o->dataset, "Dataset: DIR or synth:SEED[:FRAMES]")->required();
+  cmd->add_option("--dataset", o->dataset, "Dataset spec (forms below)")->required();
+  cmd->footer("Dataset specs (--dataset):\n" + dataset_spec_help() +
+              "\nsynth: specs also read the \"synth\" config section (image size, noise, scene).");
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--decoder", o->decoder, "SDF decoder weights (default: weights/sdf_decoder.pt)");
   cmd->add_option("--epochs", o->epochs, "Mapping epochs (default: config map.mapping.epochs, 20)")

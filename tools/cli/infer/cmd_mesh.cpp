@@ -43,8 +43,9 @@ void add_mesh_command(CLI::App& app, AppState& state) {
   CLI::App* cmd = app.add_subcommand(
       "mesh", "Extract the zero level set of an SDF map as a PLY mesh (marching cubes)");
   cmd->footer(
-      "The lattice spans the SDF grid's bounds (submap frame); only cubes whose 8 corners lie\n"
-      "in the map's observed space give triangles; vertices are written in the world frame.\n"
+      "The lattice spans the SDF grid's bounds (submap frame); only cells of the observed grid\n"
+      "that are observed and near the surface are meshed, the same mesher `map` uses, so the\n"
+      "mesh equals the one `map` wrote at the same spacing; vertices are in the world frame.\n"
       "Config section \"mesh\": voxel_size_m, chunk_vertices, iso, compute_normals.\n"
       "The effective settings go to OUT.config.json.");
   o->input.add_options(cmd, true);

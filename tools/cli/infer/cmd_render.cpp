@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "cli/common/app.h"
-#include "core/viz/image_write.h"
+#include "core/io/image_write.h"
 #include "core/viz/mesh_render.h"
 #include "core/io/ply_io.h"
 

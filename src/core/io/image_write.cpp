@@ -1,4 +1,4 @@
-#include "core/viz/image_write.h"
+#include "core/io/image_write.h"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -12,11 +12,7 @@
 
 namespace higs {
 
-void write_image(const std::string& path, const cv::Mat& image) {
-  if (image.empty()) throw Error("cannot write an empty image to '" + path + "'");
-  if (image.type() != CV_8UC3 && image.type() != CV_8UC1) {
-    throw Error("image for '" + path + "' must be 8-bit with 1 or 3 channels");
-  }
+void write_image_file(const std::string& path, const cv::Mat& image) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -31,6 +27,14 @@ void write_image(const std::string& path, const cv::Mat& image) {
     throw Error("cannot encode image '" + path + "': " + e.what());
   }
   write_file_atomic(path, std::string(buf.begin(), buf.end()));
+}
+
+void write_image(const std::string& path, const cv::Mat& image) {
+  if (image.empty()) throw Error("cannot write an empty image to '" + path + "'");
+  if (image.type() != CV_8UC3 && image.type() != CV_8UC1) {
+    throw Error("image for '" + path + "' must be 8-bit with 1 or 3 channels");
+  }
+  write_image_file(path, image);
 }
 
 }  // namespace higs

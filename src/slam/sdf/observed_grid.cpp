@@ -1,4 +1,4 @@
-#include "slam/mapping/observed_grid.h"
+#include "slam/sdf/observed_grid.h"
 
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"

@@ -1,0 +1,102 @@
+#include "bench_util.h"
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <torch/types.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+
+#include "cli/common/app.h"
+#include "core/base/error.h"
+#include "core/base/file_util.h"
+#include "core/base/runtime.h"
+#include "core/data/synth_folder.h"
+#include "core/io/ply_io.h"
+
+namespace higs::bench {
+namespace fs = std::filesystem;
+
+double median(std::vector<double> v) {
+  if (v.empty()) throw Error("median of no values");
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+void add_bench_options(CLI::App& app, BenchOptions& options) {
+  app.add_option("--threads", options.threads, "torch threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--json", options.json_file, "write the results as JSON to this file");
+}
+
+int run_bench(CLI::App& app, const BenchOptions& options, int argc, char** argv,
+              const std::function<int()>& body) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return cli::run_guarded(app.get_name(), [&] {
+    configure_allocator();
+    configure_threads(options.threads);
+    return body();
+  });
+}
+
+void write_json(const std::string& path, const Json& j) {
+  if (!path.empty()) write_file_atomic(path, j.dump(2) + "\n");
+}
+
+namespace {
+
+// The script beside the sources: HIGS_OPEN3D_SCRIPT, else the source tree's.
+std::string open3d_script() {
+  if (const char* s = std::getenv("HIGS_OPEN3D_SCRIPT"); s && *s) return s;
+  return std::string(HIGS_SOURCE_DIR) + "/tools/bench/open3d_tsdf.py";
+}
+
+}  // namespace
+
+Open3dTsdf run_open3d_tsdf(const Dataset& ds, double voxel_size_m, double truncation_m,
+                           double max_depth_m, const std::string& work_dir) {
+  Open3dTsdf r;
+  const std::string script = open3d_script();
+  if (!fs::exists(script)) {
+    r.skipped = "no script '" + script + "'";
+    return r;
+  }
+  const fs::path dir = fs::path(work_dir) / "frames";
+  if (!fs::exists(dir / "poses.txt")) {
+    write_synth_folder(ds, dir.string());
+  }
+  const std::string tag = std::to_string(static_cast<int>(voxel_size_m * 1000 + 0.5)) + "mm";
+  const fs::path mesh = fs::path(work_dir) / ("open3d_" + tag + ".ply");
+  const fs::path json = fs::path(work_dir) / ("open3d_" + tag + ".json");
+  char args[256];
+  std::snprintf(args, sizeof(args), " --voxel %.6f --trunc %.6f --max-depth %.3f", voxel_size_m,
+                truncation_m, max_depth_m);
+  const std::string cmd = "python3 '" + script + "' --dataset '" + dir.string() + "'" + args + " --mesh '" +
+                          mesh.string() + "' --json '" + json.string() + "'";
+  const int status = std::system(cmd.c_str());
+  if (status != 0) {
+    r.skipped = WIFEXITED(status) && WEXITSTATUS(status) == 3 ? "python3 has no open3d module"
+                                                              : "open3d_tsdf.py failed (" + cmd + ")";
+    return r;
+  }
+  const Json j = load_json_file(json.string());
+  r.available = true;
+  r.scalable_fusion_s = j.at("scalable").at("fusion_s").get<double>();
+  r.blocks = j.at("voxel_block_grid").at("blocks").get<int64_t>();
+  r.block_memory_bytes = j.at("voxel_block_grid").at("memory_bytes").get<int64_t>();
+  r.mesh = read_ply(mesh.string());
+  return r;
+}
+
+}  // namespace higs::bench

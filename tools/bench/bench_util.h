@@ -1,0 +1,63 @@
+// What every benchmark main shares: timing helpers, the common --threads /
+// --json options with the executables' start-up and one-line error handling,
+// the JSON writer, and the optional Open3D TSDF cross-check
+// (tools/bench/open3d_tsdf.py), so each bench_*.cpp holds only its own
+// measurements.
+#pragma once
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/base/clock.h"
+#include "core/base/config.h"
+#include "core/data/dataset.h"
+#include "core/mesh/mesh.h"
+
+namespace higs::bench {
+
+using higs::Clock;
+using higs::seconds_since;
+
+// Median of `v` (mean of the middle two for an even count); v non-empty.
+double median(std::vector<double> v);
+
+// Process CPU time over all threads: on a loaded machine wall time says
+// little, and CPU seconds / threads is the wall time on idle cores.
+double cpu_seconds();
+
+struct BenchOptions {
+  int threads = 0;        // torch intra-op threads, 0 = all cores
+  std::string json_file;  // results as JSON, "" = none
+};
+
+// Adds --threads and --json to `app`.
+void add_bench_options(CLI::App& app, BenchOptions& options);
+
+// Parses argv, sets the allocator and thread count as the executables do,
+// then runs body(); errors become one line and exit code 1.
+int run_bench(CLI::App& app, const BenchOptions& options, int argc, char** argv,
+              const std::function<int()>& body);
+
+// Writes `j` to `path` atomically; nothing when path is empty.
+void write_json(const std::string& path, const Json& j);
+
+// Open3D's TSDF fusion of the same frames (the cross-check row of the TSDF
+// baselines). `available` is false, with `skipped` saying why, when python3
+// or its open3d module is missing.
+struct Open3dTsdf {
+  bool available = false;
+  std::string skipped;
+  double scalable_fusion_s = 0;  // ScalableTSDFVolume integration time
+  TriangleMesh mesh;             // ScalableTSDFVolume's mesh (world frame)
+  int64_t blocks = 0;            // 8^3 blocks VoxelBlockGrid allocates
+  int64_t block_memory_bytes = 0;  // blocks x 8^3 x (tsdf + weight float32)
+};
+
+// Writes `ds` as a dataset folder under work_dir (once per work_dir) and runs
+// the script there. truncation_m as in TsdfFusionConfig::truncation_m().
+Open3dTsdf run_open3d_tsdf(const Dataset& ds, double voxel_size_m, double truncation_m,
+                           double max_depth_m, const std::string& work_dir);
+
+}  // namespace higs::bench
