@@ -46,6 +46,7 @@ int run_bench(CLI::App& app, const BenchOptions& options, int argc, char** argv,
   return cli::run_guarded(app.get_name(), [&] {
     configure_allocator();
     configure_threads(options.threads);
+    cli::configure_logging(false, false);
     return body();
   });
 }
@@ -55,6 +56,13 @@ void write_json(const std::string& path, const Json& j) {
 }
 
 namespace {
+
+// Debian's interpreter (where python3-open3d installs) unless HIGS_PYTHON
+// names another; a python3 earlier on PATH may lack the module.
+std::string python() {
+  if (const char* p = std::getenv("HIGS_PYTHON"); p && *p) return p;
+  return fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+}
 
 // The script beside the sources: HIGS_OPEN3D_SCRIPT, else the source tree's.
 std::string open3d_script() {
@@ -82,7 +90,7 @@ Open3dTsdf run_open3d_tsdf(const Dataset& ds, double voxel_size_m, double trunca
   char args[256];
   std::snprintf(args, sizeof(args), " --voxel %.6f --trunc %.6f --max-depth %.3f", voxel_size_m,
                 truncation_m, max_depth_m);
-  const std::string cmd = "python3 '" + script + "' --dataset '" + dir.string() + "'" + args + " --mesh '" +
+  const std::string cmd = python() + " '" + script + "' --dataset '" + dir.string() + "'" + args + " --mesh '" +
                           mesh.string() + "' --json '" + json.string() + "'";
   const int status = std::system(cmd.c_str());
   if (status != 0) {

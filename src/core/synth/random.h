@@ -22,31 +22,27 @@ inline uint64_t derive_seed(uint64_t seed, uint64_t stream) {
 }
 
 
-class Rng {
+// The synthetic world's sampler: StableRng's engine and uniform draws, plus
+// integer and Bernoulli draws and a Box-Muller normal that spends one pair of
+// uniforms per value (StableRng keeps the second value; this one does not,
+// which fixes every generated scene bit for bit, so it stays).
+class Rng : public StableRng {
  public:
-  explicit Rng(uint64_t seed) : engine_(seed) {}
+  using StableRng::StableRng;
 
-  uint64_t next_u64() { return engine_(); }
-  // [0,1)
-  double uniform() { return unit_double(engine_()); }
-  // [lo,hi)
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
   // Integer in [lo,hi] (inclusive).
   int64_t uniform_int(int64_t lo, int64_t hi) {
     const auto n = static_cast<uint64_t>(hi - lo + 1);
-    return lo + static_cast<int64_t>(engine_() % n);  // bias < n / 2^64, irrelevant here
+    return lo + static_cast<int64_t>(next_u64() % n);  // bias < n / 2^64, irrelevant here
   }
   bool bernoulli(double p) { return uniform() < p; }
-  // Standard normal by the Box-Muller transform (one value per call).
+  // Standard normal, one value per pair of uniforms.
   double normal() {
     const double u1 = 1.0 - uniform();  // (0,1]
     const double u2 = uniform();
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
   }
   double normal(double mean, double stddev) { return mean + stddev * normal(); }
-
- private:
-  std::mt19937_64 engine_;
 };
 
 }  // namespace higs::synth

@@ -202,9 +202,12 @@ int64_t TsdfVolume::memory_bytes() const {
 int64_t TsdfVolume::allocated_blocks(int64_t block) const {
   if (block < 1) throw Error("TsdfVolume::allocated_blocks: block must be >= 1, got " + std::to_string(block));
   torch::NoGradGuard no_grad;
-  // A block is allocated when any of its voxels holds data: max over each
-  // block (ceil mode keeps the partial blocks at the far faces).
-  const torch::Tensor w = (weight_ > 0).to(torch::kFloat32).unsqueeze(0).unsqueeze(0);
+  // A block-sparse TSDF allocates the blocks the truncation band passes
+  // through; the free space in front of the band (here: voxels clamped to
+  // +truncation) is not stored. Max over each block; ceil mode keeps the
+  // partial blocks at the far faces.
+  const torch::Tensor in_band = (weight_ > 0).logical_and(tsdf_.abs() < 0.999 * config_.truncation_m());
+  const torch::Tensor w = in_band.to(torch::kFloat32).unsqueeze(0).unsqueeze(0);
   const torch::Tensor any = torch::max_pool3d(w, {block, block, block}, {block, block, block}, {0, 0, 0},
                                               {1, 1, 1}, /*ceil_mode=*/true);
   return (any > 0.5).sum().item<int64_t>();

@@ -64,8 +64,9 @@ class TsdfVolume {
 
   // What a block-sparse TSDF (voxblox, Open3D's VoxelBlockGrid) stores of the
   // same field: the `block`^3-voxel blocks (aligned to the lattice origin)
-  // that hold a voxel with weight > 0. Bytes = blocks x block^3 x 8 (tsdf and
-  // weight float32); the block index itself is not counted.
+  // that hold a fused voxel inside the truncation band (free space in front
+  // of the band is not stored). Bytes = blocks x block^3 x 8 (tsdf and weight
+  // float32); the block index itself is not counted.
   int64_t allocated_blocks(int64_t block = 8) const;
   int64_t block_sparse_memory_bytes(int64_t block = 8) const;
 

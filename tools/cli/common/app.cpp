@@ -33,19 +33,23 @@ void add_common_options(CLI::App& app, CommonOptions& opts) {
       ->excludes(quiet);
 }
 
-void apply_runtime(const CommonOptions& opts) {
-  configure_allocator();
-  configure_threads(opts.threads);
+void configure_logging(bool quiet, bool verbose) {
   // Logs and progress go to stderr, results (tables, JSON, help) to stdout,
   // so `higs_infer ... > result.txt` keeps only the results.
   static const auto logger = spdlog::stderr_color_mt("higs");
   spdlog::set_default_logger(logger);
   spdlog::set_level(spdlog::level::info);
   spdlog::cfg::load_env_levels();  // SPDLOG_LEVEL=debug|info|warn|... when set
-  if (opts.quiet) spdlog::set_level(spdlog::level::warn);  // flags win over the variable
-  if (opts.verbose) spdlog::set_level(spdlog::level::debug);
+  if (quiet) spdlog::set_level(spdlog::level::warn);  // flags win over the variable
+  if (verbose) spdlog::set_level(spdlog::level::debug);
   spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
-  set_progress_enabled(!opts.quiet);
+  set_progress_enabled(!quiet);
+}
+
+void apply_runtime(const CommonOptions& opts) {
+  configure_allocator();
+  configure_threads(opts.threads);
+  configure_logging(opts.quiet, opts.verbose);
 }
 
 Json resolve_config(const CommonOptions& opts, const std::set<std::string>& known_sections) {

@@ -24,7 +24,11 @@ struct CommonOptions {
 // Adds --threads, --config, --set, --quiet, --verbose and --version to `app`.
 void add_common_options(CLI::App& app, CommonOptions& opts);
 
-// Applies thread count and log level. Call once after parsing.
+// Logger on stderr; level info, else SPDLOG_LEVEL, else the flags (quiet =
+// warnings only and no progress bars, verbose = debug).
+void configure_logging(bool quiet, bool verbose);
+
+// Applies allocator, thread count and logging. Call once after parsing.
 void apply_runtime(const CommonOptions& opts);
 
 // Loads --config (or an empty document), applies every --set and rejects
