@@ -1,6 +1,6 @@
 # higs_core: everything below the models. Sub-folders, lowest first (a
 # folder includes only itself and those above it in this list):
-# base, geometry, sensor, mesh, io, grid, map, viz, synth, data.
+# base, geometry, sensor, mesh, io, grid, map, synth, data, viz.
 higs_add_library(higs_core
   SOURCES
     base/runtime.cpp base/tensor_check.cpp

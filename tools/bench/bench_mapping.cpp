@@ -322,8 +322,9 @@ int main(int argc, char** argv) {
         r.mesh_s = seconds_since(t0);
         // Memory as block-sparse TSDFs store it (8^3 blocks holding data);
         // the dense box this baseline allocates is kept beside it.
-        r.memory_bytes = double(vol.block_sparse_memory_bytes());
-        r.extra = {{"blocks", vol.allocated_blocks()}, {"dense_memory_bytes", vol.memory_bytes()},
+        const int64_t blocks = vol.allocated_blocks();
+        r.memory_bytes = double(higs::TsdfVolume::block_sparse_bytes(blocks));
+        r.extra = {{"blocks", blocks}, {"dense_memory_bytes", vol.memory_bytes()},
                    {"truncation_m", tc.truncation_m()}};
         finish(r, mesh, {}, {});
         if (o.open3d == "auto") {

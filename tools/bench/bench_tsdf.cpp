@@ -163,14 +163,15 @@ int main(int argc, char** argv) {
       const higs::TriangleMesh mesh = vol.extract_mesh();
       const double mesh_s = seconds_since(t1);
       const auto m = higs::evaluate_mesh_observed(mesh, *ds.ground_truth()->mesh, {}, observed);
-      const int64_t block_bytes = vol.block_sparse_memory_bytes();
+      const int64_t blocks = vol.allocated_blocks();
+      const int64_t block_bytes = higs::TsdfVolume::block_sparse_bytes(blocks);
       std::printf("%-6llu %-16s %-7.3f %9lld %9.2f %10.2f %10.1f %9.2f %9.1f %9lld\n",
                   static_cast<unsigned long long>(seed), "tsdf", voxel, static_cast<long long>(frames_n),
                   fuse_s, block_bytes / 1e6, vol.memory_bytes() / 1e6, 100 * m.chamfer_l1_m, 100 * m.fscore,
                   static_cast<long long>(mesh.num_faces()));
       rows.push_back({{"seed", seed}, {"method", "tsdf"}, {"voxel_size_m", voxel}, {"frames", frames_n},
                       {"fusion_s", fuse_s}, {"mesh_s", mesh_s}, {"memory_bytes", block_bytes},
-                      {"blocks", vol.allocated_blocks()}, {"dense_memory_bytes", vol.memory_bytes()},
+                      {"blocks", blocks}, {"dense_memory_bytes", vol.memory_bytes()},
                       {"metrics", m.to_json()}, {"faces", mesh.num_faces()}});
       if (open3d == "auto") {
         const std::string dir = work_dir + "/open3d_" + std::to_string(seed);

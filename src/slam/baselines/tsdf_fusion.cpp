@@ -213,9 +213,6 @@ int64_t TsdfVolume::allocated_blocks(int64_t block) const {
   return (any > 0.5).sum().item<int64_t>();
 }
 
-int64_t TsdfVolume::block_sparse_memory_bytes(int64_t block) const {
-  return allocated_blocks(block) * block * block * block * int64_t(2 * sizeof(float));
-}
 
 TsdfVolume fuse_frames(const std::vector<Frame>& frames, const TsdfFusionConfig& config) {
   const auto [lo, hi] = observed_bounds(frames, config);

@@ -68,7 +68,13 @@ class TsdfVolume {
   // of the band is not stored). Bytes = blocks x block^3 x 8 (tsdf and weight
   // float32); the block index itself is not counted.
   int64_t allocated_blocks(int64_t block = 8) const;
-  int64_t block_sparse_memory_bytes(int64_t block = 8) const;
+  int64_t block_sparse_memory_bytes(int64_t block = 8) const {
+    return block_sparse_bytes(allocated_blocks(block), block);
+  }
+  // Bytes of `blocks` blocks of block^3 voxels (tsdf + weight float32).
+  static int64_t block_sparse_bytes(int64_t blocks, int64_t block = 8) {
+    return blocks * block * block * block * int64_t(2 * sizeof(float));
+  }
 
   const torch::Tensor& tsdf() const { return tsdf_; }      // [nx,ny,nz] float32, metres
   const torch::Tensor& weight() const { return weight_; }  // [nx,ny,nz] float32

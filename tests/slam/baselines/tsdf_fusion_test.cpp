@@ -54,6 +54,24 @@ TEST(TsdfFusion, FrontoParallelPlaneAtTheMeasuredDepth) {
   EXPECT_EQ((vol.weight() > 0).sum().item<int64_t>() < d[0] * d[1] * d[2], true);
 }
 
+TEST(TsdfFusion, BlockSparseMemoryCountsTheBlocksOfTheBand) {
+  Frame f;
+  f.camera = PinholeCamera::from_fov(64, 48, 60);
+  f.depth = torch::full({48, 64}, 2.0f);
+  const TsdfFusionConfig c = config_with(0.05);
+  const TsdfVolume vol = fuse_frames({f}, c);
+  // Slow reference: the distinct 8^3 block indices of fused voxels inside the band.
+  const torch::Tensor in_band =
+      (vol.weight() > 0).logical_and(vol.tsdf().abs() < 0.999 * c.truncation_m());
+  const torch::Tensor blocks = torch::div(in_band.nonzero(), 8, "floor");
+  const int64_t expected = std::get<0>(torch::unique_dim(blocks, 0)).size(0);
+  ASSERT_GT(expected, 0);
+  EXPECT_EQ(vol.allocated_blocks(), expected);
+  // Whole blocks: on a box this small the partial blocks at its faces make
+  // the block-sparse figure larger than the dense one.
+  EXPECT_EQ(vol.block_sparse_memory_bytes(), expected * 512 * 8);
+}
+
 TEST(TsdfFusion, SphereFromSixViewsWithinHalfAVoxel) {
   const PinholeCamera cam = PinholeCamera::from_fov(160, 120, 60);
   const double r = 0.5;
