@@ -37,12 +37,17 @@ torch::Tensor sphere_depth(const PinholeCamera& cam, const Eigen::Matrix4d& T, d
       .view({cam.height, cam.width});
 }
 
-TEST(TsdfFusion, FrontoParallelPlaneAtTheMeasuredDepth) {
+// One 64x48 frame of a wall 2 m in front of the camera (identity pose).
+Frame plane_frame() {
   Frame f;
   f.camera = PinholeCamera::from_fov(64, 48, 60);
   f.depth = torch::full({48, 64}, 2.0f);
+  return f;
+}
+
+TEST(TsdfFusion, FrontoParallelPlaneAtTheMeasuredDepth) {
   const TsdfFusionConfig c = config_with(0.05);
-  const TsdfVolume vol = fuse_frames({f}, c);
+  const TsdfVolume vol = fuse_frames({plane_frame()}, c);
   const auto d = vol.dims();
   EXPECT_EQ(vol.memory_bytes(), 8 * d[0] * d[1] * d[2]);
   EXPECT_EQ(vol.frames_integrated(), 1);
@@ -55,11 +60,8 @@ TEST(TsdfFusion, FrontoParallelPlaneAtTheMeasuredDepth) {
 }
 
 TEST(TsdfFusion, BlockSparseMemoryCountsTheBlocksOfTheBand) {
-  Frame f;
-  f.camera = PinholeCamera::from_fov(64, 48, 60);
-  f.depth = torch::full({48, 64}, 2.0f);
   const TsdfFusionConfig c = config_with(0.05);
-  const TsdfVolume vol = fuse_frames({f}, c);
+  const TsdfVolume vol = fuse_frames({plane_frame()}, c);
   // Slow reference: the distinct 8^3 block indices of fused voxels inside the band.
   const torch::Tensor in_band =
       (vol.weight() > 0).logical_and(vol.tsdf().abs() < 0.999 * c.truncation_m());
