@@ -44,13 +44,16 @@ higs_add_test_executable(test_models higs_models
   SOURCES
     models/baselines/isdf_mlp_test.cpp
     models/encoders/sdf_encoder_test.cpp
-    models/export/torchscript_export_test.cpp)
+    models/export/torchscript_export_test.cpp
+    models/fields/fused_sdf_field_test.cpp)
 
 higs_add_test_executable(test_slam higs_slam
   SOURCES
     slam/sdf/sdf_fit_test.cpp slam/sdf/sdf_loss_test.cpp slam/sdf/sdf_sampling_test.cpp
     slam/mapping/grid_builder_test.cpp slam/mapping/local_mapper_test.cpp
     slam/mapping/sdf_encoder_init_test.cpp
+    slam/tracking/frame_tracker_test.cpp slam/tracking/point_icp_test.cpp slam/tracking/trust_region_test.cpp
+    slam/submaps/active_submap_test.cpp slam/submaps/grid_growth_test.cpp
     slam/baselines/mlp_mapper_test.cpp slam/baselines/tsdf_fusion_test.cpp)
 
 higs_add_test_executable(test_train higs_train
@@ -61,7 +64,8 @@ higs_add_test_executable(test_train higs_train
 higs_add_test_executable(test_integration higs_cli
   SOURCES
     integration/configs_test.cpp integration/export_cli_test.cpp integration/map_cli_test.cpp
-    integration/render_cli_test.cpp integration/sdf_cli_test.cpp integration/synth_cli_test.cpp
+    integration/render_cli_test.cpp integration/sdf_cli_test.cpp integration/slam_cli_test.cpp
+    integration/synth_cli_test.cpp
   PLAIN
     integration/cli_test.cpp)
 add_dependencies(test_integration higs_infer higs_train_exe)

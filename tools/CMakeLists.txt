@@ -4,12 +4,14 @@
 add_library(higs_cli STATIC)
 higs_target_sources(higs_cli
   SOURCES
-    cli/common/app.cpp cli/common/sdf_map_input.cpp cli/common/weights.cpp
-    cli/infer/cmd_eval.cpp cli/infer/cmd_export.cpp cli/infer/cmd_map.cpp cli/infer/cmd_mesh.cpp
-    cli/infer/cmd_query.cpp cli/infer/cmd_render.cpp cli/infer/cmd_synth.cpp
+    cli/common/app.cpp cli/common/dataset_input.cpp cli/common/sdf_map_input.cpp
+    cli/common/trajectory_outputs.cpp cli/common/weights.cpp
+    cli/infer/cmd_eval.cpp cli/infer/cmd_export.cpp cli/infer/cmd_localize.cpp cli/infer/cmd_map.cpp
+    cli/infer/cmd_mesh.cpp cli/infer/cmd_query.cpp cli/infer/cmd_render.cpp cli/infer/cmd_slam.cpp
+    cli/infer/cmd_synth.cpp
     cli/train/cmd_train_decoder.cpp cli/train/cmd_train_encoder.cpp
   PLAIN
-    cli/common/commands.cpp cli/common/sidecar.cpp)
+    cli/common/commands.cpp cli/common/sidecar.cpp cli/infer/cmd_eval_traj.cpp)
 target_include_directories(higs_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(higs_cli PUBLIC higs_train CLI11::CLI11)
 higs_target_defaults(higs_cli)

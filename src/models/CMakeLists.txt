@@ -5,7 +5,7 @@ higs_add_library(higs_models
     io/module_file.cpp
     decoders/sdf_decoder.cpp
     encoders/sdf_encoder.cpp
-    fields/sdf_field.cpp fields/sdf_map_io.cpp fields/sdf_map_mesh.cpp
+    fields/fused_sdf_field.cpp fields/sdf_field.cpp fields/sdf_map_io.cpp fields/sdf_map_mesh.cpp
     baselines/isdf_mlp.cpp
     export/torchscript_export.cpp)
 target_link_libraries(higs_models PUBLIC higs_core)

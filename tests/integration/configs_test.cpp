@@ -4,6 +4,7 @@
 
 #include "core/base/config.h"
 #include "slam/mapping/sdf_map_run.h"
+#include "slam/system/slam_run.h"
 #include "train/decoder/decoder_training.h"
 #include "train/encoder/encoder_training.h"
 
@@ -21,6 +22,10 @@ TEST(Configs, ShippedFilesLoadAndMatchTheDefaults) {
   EXPECT_EQ(dec.seeds().front(), 1000u);
   const auto enc = EncoderTrainingConfig::from_json(section("train_encoder.json", "train_encoder"), "train_encoder");
   EXPECT_EQ(enc.to_json(), EncoderTrainingConfig{}.to_json());
+  const auto slam = SlamRunConfig::from_json(section("slam.json", "slam"), "slam");
+  EXPECT_EQ(slam.to_json(), SlamRunConfig{}.to_json());
+  const auto loc = LocalizeConfig::from_json(section("slam.json", "localize"), "localize");
+  EXPECT_EQ(loc.to_json(), LocalizeConfig{}.to_json());
 }
 
 }  // namespace

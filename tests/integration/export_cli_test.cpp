@@ -88,7 +88,7 @@ Written write_map(const std::string& name, bool sparse) {
   w.decoder = w.dir + "/sdf_decoder.pt";
   SdfMap map = test::random_map(sparse, test::tilted_pose(), 21);
   save_sdf_map(w.map, map);
-  save_sdf_decoder(w.decoder, map.field->decoder());
+  save_sdf_decoder(w.decoder, map.field()->decoder());
   return w;
 }
 
@@ -102,17 +102,17 @@ void check_python_map(const Written& w, bool sparse) {
   // Expected values from the C++ model as saved on disk.
   SdfMap map = load_sdf_map(w.map, load_sdf_decoder(w.decoder));
   const auto pts = test::probe_points(map, 300, 22);
-  auto [h, g] = map.field->sdf_and_gradient(pts);
+  auto [h, g] = map.field()->sdf_and_gradient(pts);
   torch::Tensor f;
   {
     torch::NoGradGuard no_grad;
-    const Eigen::Matrix4d T = map.field->T_world_submap().inverse();
+    const Eigen::Matrix4d T = map.field()->T_world_submap().inverse();
     auto R = torch::empty({3, 3}), t = torch::empty({3});
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) R[i][j] = T(i, j);
       t[i] = T(i, 3);
     }
-    f = map.field->grid()->query(torch::addmm(t, pts, R.t()));
+    f = map.field()->grid()->query(torch::addmm(t, pts, R.t()));
   }
   // The text round trip of the points is exact at 9 digits; compare the
   // C++ values at the points Python reads back.

@@ -59,7 +59,7 @@ TEST(MapCli, WritesMapMeshAndMetrics) {
 
   // The map reloads with the decoder it was made with and has an observed grid.
   const SdfMap map = load_sdf_map(dir + "/out/map.higs", load_sdf_decoder(dec));
-  EXPECT_TRUE(map.observed);
+  EXPECT_TRUE(map.observed());
   const TriangleMesh mesh = read_ply(dir + "/out/mesh.ply");
   EXPECT_EQ(mesh.num_faces(), m["mesh_faces"].get<int64_t>());
 
@@ -77,7 +77,7 @@ TEST(MapCli, WritesMapMeshAndMetrics) {
   // The slice covers the map's box at 2 cm per pixel (plus the legend below).
   const cv::Mat slice = cv::imread(dir + "/out/sdf_slice.png");
   ASSERT_FALSE(slice.empty());
-  const auto& spec = map.field->grid()->spec();
+  const auto& spec = map.field()->grid()->spec();
   EXPECT_NEAR(slice.cols, (spec.bounds_max.x() - spec.bounds_min.x()) / 0.02, 1.0);
   EXPECT_GE(slice.rows, (spec.bounds_max.y() - spec.bounds_min.y()) / 0.02 - 1.0);
 }

@@ -27,7 +27,7 @@ SphereFiles write_sphere(const std::string& name, double observed_max_x = 2.0) {
   f.decoder = f.dir + "/decoder.pt";
   SdfMap map = test::sphere_map(f.sphere, observed_max_x);
   save_sdf_map(f.map, map);
-  save_sdf_decoder(f.decoder, map.field->decoder());
+  save_sdf_decoder(f.decoder, map.field()->decoder());
   return f;
 }
 

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/base/point_function.h"
 #include "core/grid/grid_spec.h"
 #include "core/grid/hierarchical_grid.h"
 #include "models/decoders/sdf_decoder.h"
@@ -49,10 +50,8 @@ inline SdfMap random_map(bool sparse_fine, const Eigen::Matrix4d& T_world_submap
   }
   decoder_config.input_dim = static_cast<int>(spec.total_feature_dim());
   SdfDecoder decoder(decoder_config);
-  SdfMap map;
-  map.field = SdfField(grid, decoder, T_world_submap);
-  map.info = {{"scene", "random"}, {"seed", seed}};
-  return map;
+  return SdfMap::single(SdfField(grid, decoder, T_world_submap), HierarchicalGrid(nullptr),
+                       {{"scene", "random"}, {"seed", seed}});
 }
 
 // Points in and around the grid (world frame): uniform in the bounds grown by
@@ -60,7 +59,7 @@ inline SdfMap random_map(bool sparse_fine, const Eigen::Matrix4d& T_world_submap
 // levels and the two bound corners.
 inline torch::Tensor probe_points(SdfMap map, int64_t n, uint64_t seed) {
   torch::manual_seed(seed);
-  const GridSpec& spec = map.field->grid()->spec();
+  const GridSpec& spec = map.field()->grid()->spec();
   const Eigen::Vector3d lo = spec.bounds_min.array() - 0.1, hi = spec.bounds_max.array() + 0.1;
   auto lo_t = torch::tensor({lo.x(), lo.y(), lo.z()}), hi_t = torch::tensor({hi.x(), hi.y(), hi.z()});
   std::vector<torch::Tensor> parts{lo_t + torch::rand({n, 3}, torch::kFloat64) * (hi_t - lo_t)};
@@ -75,13 +74,47 @@ inline torch::Tensor probe_points(SdfMap map, int64_t n, uint64_t seed) {
   parts.push_back(torch::tensor(extra, torch::kFloat64).reshape({-1, 3}));
   // Submap-frame points into the world frame (double, then float).
   auto p = torch::cat(parts);
-  const Eigen::Matrix4d& T = map.field->T_world_submap();
+  const Eigen::Matrix4d& T = map.field()->T_world_submap();
   auto R = torch::empty({3, 3}, torch::kFloat64), t = torch::empty({3}, torch::kFloat64);
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) R[i][j] = T(i, j);
     t[i] = T(i, 3);
   }
   return torch::addmm(t, p, R.t()).to(torch::kFloat32);
+}
+
+// The default decoder (8 -> 64 -> 1) made to read the fine level's first
+// feature: h = relu(f_fine0 + 2) - 2 = f_fine0 for f_fine0 > -2.
+inline SdfDecoder passthrough_decoder() {
+  SdfDecoder decoder(SdfDecoderConfig{});
+  torch::NoGradGuard no_grad;
+  auto& layers = decoder->layers();
+  for (auto& p : decoder->parameters()) p.zero_();
+  layers[0]->weight[0][4] = 1.0;  // column 4 = fine level, feature 0
+  layers[0]->bias[0] = 2.0;
+  layers[1]->weight[0][0] = 1.0;
+  layers[1]->bias[0] = -2.0;
+  return decoder;
+}
+
+// A default SDF grid over `spec` whose fine level's first feature holds
+// sdf(vertex) (clamped to [-1.9, 1.9]), read by passthrough_decoder(): the
+// field is the trilinear interpolation of `sdf` at 0.1 m.
+inline HierarchicalGrid lattice_sdf_grid(const GridSpec& spec, const PointFunction& sdf) {
+  GridInitConfig init;
+  init.type = "zeros";
+  HierarchicalGrid grid(spec, init);
+  const auto r = spec.resolution(1);
+  const auto f = torch::TensorOptions().dtype(torch::kFloat64);
+  auto g = torch::meshgrid({torch::arange(r[0], f) * spec.levels[1].voxel_size_m + spec.bounds_min.x(),
+                            torch::arange(r[1], f) * spec.levels[1].voxel_size_m + spec.bounds_min.y(),
+                            torch::arange(r[2], f) * spec.levels[1].voxel_size_m + spec.bounds_min.z()},
+                           "ij");
+  const auto vertices = torch::stack({g[0], g[1], g[2]}, 3).reshape({-1, 3}).to(torch::kFloat32);
+  auto fine = torch::zeros({spec.num_vertices(1), 4});
+  fine.select(1, 0).copy_(sdf(vertices).clamp(-1.9, 1.9));
+  grid->set_level(1, fine);
+  return grid;
 }
 
 struct Sphere {
@@ -108,19 +141,7 @@ inline SdfMap sphere_map(const Sphere& s = {}, double observed_max_x = 2.0) {
             float((spec.vertex_position(1, i, j, k) - s.center).norm() - s.radius);
   grid->set_level(1, fine);
 
-  SdfDecoder decoder(SdfDecoderConfig{});
-  {
-    torch::NoGradGuard no_grad;
-    auto& layers = decoder->layers();
-    for (auto& p : decoder->parameters()) p.zero_();
-    layers[0]->weight[0][4] = 1.0;  // column 4 = fine level, feature 0
-    layers[0]->bias[0] = 2.0;
-    layers[1]->weight[0][0] = 1.0;
-    layers[1]->bias[0] = -2.0;
-  }
-  SdfMap map;
-  map.field = SdfField(grid, decoder);
-  map.info = {{"scene", "sphere"}};
+  SdfMap map = SdfMap::single(SdfField(grid, passthrough_decoder()), HierarchicalGrid(nullptr), {{"scene", "sphere"}});
   if (observed_max_x < 1.0) {
     GridSpec ospec = spec;
     ospec.levels = {{0.1, 1, false}};
@@ -136,7 +157,7 @@ inline SdfMap sphere_map(const Sphere& s = {}, double observed_max_x = 2.0) {
           if (ospec.vertex_position(0, i, j, k).x() <= observed_max_x + 1e-9)
             va[(i * orr[1] + j) * orr[2] + k][0] = 1.0f;
     observed->set_level(0, v);
-    map.observed = observed;
+    map.submaps[0].observed = observed;
   }
   return map;
 }

@@ -5,6 +5,7 @@
 #include "core/base/runtime.h"
 
 int main(int argc, char** argv) {
+  higs::use_passive_openmp_wait(argv);
   higs::configure_allocator();
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();

@@ -294,9 +294,7 @@ int main(int argc, char** argv) {
         r.method = "higs";
         const higs::LocalMappingResult m = higs::map_local(bank, higs::load_sdf_decoder(o.decoder), hc, encoders);
         r.map_s = m.timings.total_s;
-        higs::SdfMap map;
-        map.field = m.field;
-        map.observed = m.observed;
+        const higs::SdfMap map = higs::SdfMap::single(m.field, m.observed);
         auto t0 = Clock::now();
         const higs::TriangleMesh mesh = higs::extract_sdf_map_mesh(map, mc);
         r.mesh_s = seconds_since(t0);

@@ -38,6 +38,7 @@ void add_bench_options(CLI::App& app, BenchOptions& options) {
 
 int run_bench(CLI::App& app, const BenchOptions& options, int argc, char** argv,
               const std::function<int()>& body) {
+  use_passive_openmp_wait(argv);  // before any OpenMP work (core/base/runtime.h)
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -2,6 +2,9 @@
 
 #include <ATen/Parallel.h>
 
+#include <unistd.h>
+
+#include <cstdlib>
 #include <thread>
 
 #if defined(__GLIBC__)
@@ -23,6 +26,13 @@ bool configure_allocator() {
 #else
   return false;
 #endif
+}
+
+void use_passive_openmp_wait(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") != nullptr || argv == nullptr) return;
+  ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+  ::execv("/proc/self/exe", argv);
+  // execv failed (no /proc): carry on with the default policy.
 }
 
 int configure_threads(int threads) {

@@ -17,6 +17,18 @@ namespace higs {
 // C library rejected them (non-glibc builds do nothing and return false).
 bool configure_allocator();
 
+// OpenMP wait policy. libgomp's default lets idle worker threads spin and
+// call sched_yield between parallel regions; on a virtual machine each
+// yield is a costly trap, and local SLAM runs thousands of small parallel
+// regions per second. Measured on 12 frames of synth:1 with 2 threads:
+// tracking 204 ms per frame with the active policy, 82 ms with the passive
+// one (1 thread: 118 ms); keyframe mapping 279 ms vs 174 ms. libgomp reads
+// the policy once, at load time, so when OMP_WAIT_POLICY is unset this sets
+// it to PASSIVE and re-executes the program (/proc/self/exe) with the same
+// arguments; a user's own OMP_WAIT_POLICY is left alone. Call first thing in
+// main(); returns only when no re-execution happened (or it failed).
+void use_passive_openmp_wait(char** argv);
+
 // Sets torch's intra-op thread count: threads > 0 as given, 0 = all cores.
 // Returns the count in effect.
 int configure_threads(int threads);

@@ -36,6 +36,10 @@ class Dataset {
   // Throws higs::Error naming the file and the frame on bad input.
   virtual Frame frame(int64_t i) const = 0;
   virtual const GroundTruth* ground_truth() const { return nullptr; }
+  // The dataset's own odometry (T_world_sensor per frame, drifting; e.g. the
+  // synthetic world's simulated odometry or a folder's odometry.txt), null
+  // when the dataset has none. `higs_infer slam --odometry dataset` reads it.
+  virtual const std::vector<Eigen::Matrix4d>* odometry() const { return nullptr; }
 };
 
 }  // namespace higs

@@ -18,6 +18,7 @@ SynthDatasetConfig SynthDatasetConfig::from_json(const Json& j, const std::strin
   r.section("render", c.render);
   r.section("semantics", c.semantics);
   r.section("referring", c.referring);
+  r.section("odometry", c.odometry);
   r.finish();
   c.validate(path);
   return c;
@@ -34,7 +35,8 @@ Json SynthDatasetConfig::to_json() const {
               {"trajectory", traj},
               {"render", render.to_json()},
               {"semantics", semantics.to_json()},
-              {"referring", referring.to_json()}};
+              {"referring", referring.to_json()},
+              {"odometry", odometry.to_json()}};
 }
 
 void SynthDatasetConfig::validate(const std::string& path) const {
@@ -44,6 +46,7 @@ void SynthDatasetConfig::validate(const std::string& path) const {
   render.validate(p + "render");
   semantics.validate(p + "semantics");
   referring.validate(p + "referring");
+  odometry.validate(p + "odometry");
 }
 
 SynthDataset::SynthDataset(const SynthDatasetConfig& config) : config_(config) {
@@ -57,6 +60,7 @@ SynthDataset::SynthDataset(const SynthDatasetConfig& config) : config_(config) {
 
   gt_.T_world_sensor = trajectory_.T_world_cam;
   gt_.mesh = synth::scene_mesh(scene_);
+  odometry_ = synth::simulate_odometry(gt_.T_world_sensor, config_.odometry);
   for (const auto& o : scene_.objects) {
     gt_.objects.push_back({o.instance_id, o.category, o.color, o.aabb_min, o.aabb_max});
   }

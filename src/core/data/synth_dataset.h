@@ -12,6 +12,7 @@
 #include "core/synth/render.h"
 #include "core/synth/scene.h"
 #include "core/synth/semantics.h"
+#include "core/synth/odometry.h"
 #include "core/synth/trajectory.h"
 
 namespace higs {
@@ -26,6 +27,7 @@ struct SynthDatasetConfig {
   synth::RgbdRenderConfig render;
   synth::SemanticConfig semantics;
   synth::ReferringConfig referring;
+  synth::OdometryConfig odometry;  // the dataset's drifting odometry (odometry())
 
   static SynthDatasetConfig from_json(const Json& j, const std::string& path);
   Json to_json() const;
@@ -46,6 +48,8 @@ class SynthDataset : public Dataset {
   // ids and `row_ids` the scene id of each instance_features row.
   Frame frame(int64_t i, torch::Tensor* scene_ids, std::vector<int>* row_ids) const;
   const GroundTruth* ground_truth() const override { return &gt_; }
+  // Simulated from the ground-truth poses (core/synth/odometry.h, config.odometry).
+  const std::vector<Eigen::Matrix4d>* odometry() const override { return &odometry_; }
 
   const synth::IndoorScene& scene() const { return scene_; }
   const synth::UtteranceSet& utterances() const { return utterances_; }
@@ -58,6 +62,7 @@ class SynthDataset : public Dataset {
   std::unique_ptr<synth::RgbdRenderer> renderer_;
   std::unique_ptr<synth::SemanticTable> table_;
   GroundTruth gt_;
+  std::vector<Eigen::Matrix4d> odometry_;
   synth::UtteranceSet utterances_;
 };
 

@@ -146,6 +146,17 @@ SynthFolderDataset::SynthFolderDataset(const std::string& dir) : dir_(dir) {
     timestamps_.push_back(poses.timestamps_s[size_t(i)]);
     gt_.T_world_sensor.push_back(validated_pose(poses.T_world_sensor[size_t(i)], poses_file, i));
   }
+  const fs::path odometry_file = fs::path(dir) / "odometry.txt";
+  if (fs::exists(odometry_file)) {
+    const Trajectory odom = read_tum_trajectory(odometry_file.string());
+    if (static_cast<int64_t>(odom.size()) != frames_) {
+      throw Error("synthdir: '" + odometry_file.string() + "' has " + std::to_string(odom.size()) +
+                  " poses, dataset.json says " + std::to_string(frames_) + " frames");
+    }
+    for (int64_t i = 0; i < frames_; ++i) {
+      odometry_.push_back(validated_pose(odom.T_world_sensor[size_t(i)], odometry_file.string(), i));
+    }
+  }
   const fs::path objects = fs::path(dir) / "objects.json";
   if (fs::exists(objects)) {
     const Json arr = load_json_file(objects.string());

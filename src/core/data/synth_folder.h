@@ -8,6 +8,8 @@
 //   intrinsics.json     {"width","height","fx","fy","cx","cy"} (RGB-D)
 //   poses.txt           TUM format, one line per frame:
 //                        "timestamp tx ty tz qx qy qz qw" = T_world_sensor
+//   odometry.txt        optional, same format: the dataset's own (drifting)
+//                        odometry, one line per frame (Dataset::odometry())
 //   depth/NNNNNN.png    16-bit, millimetres (value = round(depth_m * 1000)), 0 = invalid
 //   rgb/NNNNNN.png      8-bit RGB (when frames have colour)
 //   instance/NNNNNN.png 16-bit, value = instance + 16 (so -1 "none" = 15 and
@@ -71,6 +73,9 @@ class SynthFolderDataset : public Dataset {
   // instance_features [K,D] float32 (RGB-D); points [N,3] float32 (LiDAR).
   Frame frame(int64_t i) const override;
   const GroundTruth* ground_truth() const override { return &gt_; }
+  const std::vector<Eigen::Matrix4d>* odometry() const override {
+    return odometry_.empty() ? nullptr : &odometry_;
+  }
 
   const std::vector<synth::Utterance>& utterances() const { return utterances_.utterances; }
   uint64_t scene_seed() const { return utterances_.scene_seed; }
@@ -93,6 +98,7 @@ class SynthFolderDataset : public Dataset {
   torch::Tensor shared_features_;
   std::vector<double> timestamps_;
   GroundTruth gt_;
+  std::vector<Eigen::Matrix4d> odometry_;
   synth::UtteranceSet utterances_;
   Json info_;
 };

@@ -115,6 +115,12 @@ void write_synth_folder(const Dataset& ds, const std::string& dir,
   progress.finish();
   features.finish();
   write_tum_trajectory((fs::path(dir) / "poses.txt").string(), poses);
+  if (const auto* odom = ds.odometry(); odom && int64_t(odom->size()) == n) {
+    Trajectory o;
+    o.timestamps_s = poses.timestamps_s;
+    o.T_world_sensor = *odom;
+    write_tum_trajectory((fs::path(dir) / "odometry.txt").string(), o);
+  }
   if (!lidar) write_intrinsics_json((fs::path(dir) / "intrinsics.json").string(), camera);
 
   const GroundTruth* gt = ds.ground_truth();

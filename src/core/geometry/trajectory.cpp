@@ -129,6 +129,18 @@ void write_tum_trajectory(const std::string& path, const Trajectory& trajectory)
   write_file_atomic(path, out.str());
 }
 
+void write_kitti_trajectory(const std::string& path, const Trajectory& trajectory) {
+  std::ostringstream out;
+  char buf[320];
+  for (const Eigen::Matrix4d& T : trajectory.T_world_sensor) {
+    std::snprintf(buf, sizeof(buf), "%.9e %.9e %.9e %.9e %.9e %.9e %.9e %.9e %.9e %.9e %.9e %.9e\n", T(0, 0),
+                  T(0, 1), T(0, 2), T(0, 3), T(1, 0), T(1, 1), T(1, 2), T(1, 3), T(2, 0), T(2, 1), T(2, 2),
+                  T(2, 3));
+    out << buf;
+  }
+  write_file_atomic(path, out.str());
+}
+
 Trajectory read_kitti_trajectory(const std::string& path, const std::string& times_path) {
   Trajectory traj;
   for_each_line(path, [&](const std::string& s, size_t line) {

@@ -32,6 +32,8 @@ Trajectory read_tum_trajectory(const std::string& path);
 void write_tum_trajectory(const std::string& path, const Trajectory& trajectory);
 // `times_path` empty: timestamps are the frame indices 0, 1, 2, ...
 Trajectory read_kitti_trajectory(const std::string& path, const std::string& times_path = "");
+// Writes the 12 numbers per pose atomically (timestamps are not written).
+void write_kitti_trajectory(const std::string& path, const Trajectory& trajectory);
 Trajectory read_euroc_groundtruth(const std::string& path);
 
 // Matches stamps of `a` and `b` as TUM's associate.py does: all pairs with

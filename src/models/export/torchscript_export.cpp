@@ -133,6 +133,10 @@ torch::Tensor vec3(const Eigen::Vector3d& v, torch::Dtype dtype) {
   return torch::tensor({v.x(), v.y(), v.z()}, torch::kFloat64).to(dtype);
 }
 
+torch::Tensor last_cell(const std::array<int64_t, 3>& r, torch::Dtype dtype) {
+  return torch::tensor({double(r[0] - 2), double(r[1] - 2), double(r[2] - 2)}, torch::kFloat64).to(dtype);
+}
+
 void save_module(const torch::jit::Module& module, const std::string& path) {
   std::ostringstream bytes;
   try {
@@ -142,6 +146,112 @@ void save_module(const torch::jit::Module& module, const std::string& path) {
                 "': " + e.what_without_backtrace());
   }
   write_file_atomic(path, bytes.str());
+}
+
+
+// Buffers, parameters and the methods _level, to_submap and features() of one
+// submap's grid, added to `m` (the map itself, or one submodule per submap).
+void add_submap_members(torch::jit::Module& m, SdfField& field) {
+  HierarchicalGridImpl& grid = *field->grid();
+  const GridSpec& spec = grid.spec();
+  const torch::Dtype dtype = grid.level_features(0).scalar_type();
+  const Eigen::Matrix4d T = field->T_world_submap().inverse();
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.topLeftCorner<3, 3>();
+  m.register_buffer("R_submap_world",
+                    torch::from_blob(const_cast<double*>(R.data()), {3, 3}, torch::kFloat64)
+                        .to(torch::kFloat32));
+  m.register_buffer("t_submap_world", vec3(T.topRightCorner<3, 1>(), torch::kFloat32));
+  m.register_buffer("bounds_min", vec3(spec.bounds_min, dtype));
+  m.register_buffer("bounds_max", vec3(spec.bounds_max, dtype));
+  for (int l = 0; l < spec.num_levels(); ++l) {
+    const auto r = spec.resolution(l);
+    const LevelSpec& ls = spec.levels[l];
+    m.register_parameter(grid_level_name(l, "features"), frozen_copy(grid.level_features(l)), false);
+    m.register_buffer(grid_level_name(l, "index"), ls.sparse ? frozen_copy(grid.level_index(l))
+                                                        : torch::zeros({0}, torch::kInt32));
+    m.register_buffer(grid_level_name(l, "voxel"), torch::full({3}, ls.voxel_size_m, dtype));
+    m.register_buffer(grid_level_name(l, "last_cell"), last_cell(r, dtype));
+  }
+  m.register_attribute("grid_spec", c10::StringType::get(), c10::IValue(spec.to_json().dump()));
+  // Callees first: define() compiles against the methods defined so far.
+  m.define(kLevelSource);
+  m.define(kToSubmapSource);
+  m.define(features_source(grid));
+}
+
+// inside(points) and observed(points) of one submap of a fused map: the box
+// test, and the observed grid's rule (all 8 vertices marked; the box without one).
+void add_submap_masks(torch::jit::Module& m, const HierarchicalGrid& observed, torch::Dtype dtype) {
+  m.define(R"JIT(
+def inside(self, points: Tensor) -> Tensor:
+    p = self.to_submap(points).to(self.bounds_min.dtype)
+    return ((p >= self.bounds_min) & (p <= self.bounds_max)).all(1)
+)JIT");
+  if (!observed) {
+    m.define("def observed(self, points: Tensor) -> Tensor:\n    return self.inside(points)\n");
+    return;
+  }
+  const GridSpec& spec = observed->spec();
+  const auto r = spec.resolution(0);
+  m.register_buffer("observed_bounds_min", vec3(spec.bounds_min, dtype));
+  m.register_buffer("observed_bounds_max", vec3(spec.bounds_max, dtype));
+  m.register_buffer("observed_marks", frozen_copy(observed->level_features(0)).to(dtype));
+  m.register_buffer("observed_voxel", torch::full({3}, spec.levels[0].voxel_size_m, dtype));
+  m.register_buffer("observed_last_cell", last_cell(r, dtype));
+  std::ostringstream s;
+  s << "def observed(self, points: Tensor) -> Tensor:\n"
+    << "    p = self.to_submap(points).to(self.observed_bounds_min.dtype)\n"
+    << "    inside = ((p >= self.observed_bounds_min) & (p <= self.observed_bounds_max)).all(1)\n"
+    << "    p = torch.where(inside.unsqueeze(1), p, self.observed_bounds_min) - self.observed_bounds_min + self.bounds_min\n"
+    << "    v = self._level(p, inside, self.observed_marks, self.level0_index, self.observed_voxel, "
+    << "self.observed_last_cell, " << r[1] * r[2] << ", " << r[2] << ", False)\n"
+    << "    return (v.squeeze(1) > 1.0 - 1e-4) & self.inside(points)\n";
+  m.define(s.str());
+}
+
+// A map of several submaps: one submodule per submap and the averaging of
+// Submap Fusion (models/fields/fused_sdf_field.h), unrolled into the source.
+torch::jit::Module make_torchscript_fused_map(const SdfMap& map) {
+  torch::jit::Module m(c10::QualifiedName("__torch__.higs.HigsSdfFusedMap"));
+  const size_t S = map.submaps.size();
+  for (size_t i = 0; i < S; ++i) {
+    SdfField field = map.submaps[i].field;
+    torch::jit::Module sub(c10::QualifiedName("__torch__.higs.HigsSdfSubmap" + std::to_string(i)));
+    add_submap_members(sub, field);
+    add_submap_masks(sub, map.submaps[i].observed, field->grid()->level_features(0).scalar_type());
+    m.register_module("submap" + std::to_string(i), sub);
+  }
+  SdfField first = map.submaps[0].field;
+  m.register_module("decoder", make_torchscript_decoder(first->decoder()));
+  m.register_attribute("info", c10::StringType::get(), c10::IValue(map.info.dump()));
+  m.register_attribute("num_submaps", c10::IntType::get(), c10::IValue(int64_t(S)));
+  std::ostringstream s;
+  s << "def features(self, points: Tensor) -> Tensor:\n"
+    << "    assert points.dim() == 2 and points.size(1) == 3, \"HigsSdfFusedMap: points must be [N,3]\"\n";
+  for (size_t i = 0; i < S; ++i) {
+    s << "    f" << i << " = self.submap" << i << ".features(points)\n"
+      << "    b" << i << " = self.submap" << i << ".inside(points)\n"
+      << "    o" << i << " = self.submap" << i << ".observed(points)\n";
+  }
+  s << "    any = o0";
+  for (size_t i = 1; i < S; ++i) s << " | o" << i;
+  s << "\n";
+  for (size_t i = 0; i < S; ++i) {
+    s << "    w" << i << " = torch.where(any, o" << i << ", b" << i << ").to(f" << i << ".dtype).unsqueeze(1)\n";
+  }
+  s << "    num = f0 * w0";
+  for (size_t i = 1; i < S; ++i) s << " + f" << i << " * w" << i;
+  s << "\n    den = w0";
+  for (size_t i = 1; i < S; ++i) s << " + w" << i;
+  s << "\n    return num / den.clamp_min(1.0)\n";
+  m.define(s.str());
+  std::ostringstream obs;
+  obs << "def observed(self, points: Tensor) -> Tensor:\n    return self.submap0.observed(points)";
+  for (size_t i = 1; i < S; ++i) obs << " | self.submap" << i << ".observed(points)";
+  obs << "\n";
+  m.define(obs.str());
+  m.define(kForwardSource);
+  return m;
 }
 
 }  // namespace
@@ -161,40 +271,13 @@ torch::jit::Module make_torchscript_decoder(SdfDecoder& decoder) {
 }
 
 torch::jit::Module make_torchscript_map(const SdfMap& map) {
-  if (!map.field) throw Error("make_torchscript_map: the map has no SDF field");
-  SdfField field = map.field;  // the holder's non-const accessors; same module
-  HierarchicalGridImpl& grid = *field->grid();
-  const GridSpec& spec = grid.spec();
-  const torch::Dtype dtype = grid.level_features(0).scalar_type();
+  if (map.empty()) throw Error("make_torchscript_map: the map has no SDF field");
+  if (map.num_submaps() > 1) return make_torchscript_fused_map(map);
+  SdfField field = map.submaps[0].field;  // the holder's non-const accessors; same module
   torch::jit::Module m(c10::QualifiedName("__torch__.higs.HigsSdfMap"));
-
-  const Eigen::Matrix4d T = field->T_world_submap().inverse();
-  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.topLeftCorner<3, 3>();
-  m.register_buffer("R_submap_world",
-                    torch::from_blob(const_cast<double*>(R.data()), {3, 3}, torch::kFloat64)
-                        .to(torch::kFloat32));
-  m.register_buffer("t_submap_world", vec3(T.topRightCorner<3, 1>(), torch::kFloat32));
-  m.register_buffer("bounds_min", vec3(spec.bounds_min, dtype));
-  m.register_buffer("bounds_max", vec3(spec.bounds_max, dtype));
-  for (int l = 0; l < spec.num_levels(); ++l) {
-    const auto r = spec.resolution(l);
-    const LevelSpec& ls = spec.levels[l];
-    m.register_parameter(grid_level_name(l, "features"), frozen_copy(grid.level_features(l)), false);
-    m.register_buffer(grid_level_name(l, "index"), ls.sparse ? frozen_copy(grid.level_index(l))
-                                                        : torch::zeros({0}, torch::kInt32));
-    m.register_buffer(grid_level_name(l, "voxel"), torch::full({3}, ls.voxel_size_m, dtype));
-    m.register_buffer(grid_level_name(l, "last_cell"),
-                      torch::tensor({double(r[0] - 2), double(r[1] - 2), double(r[2] - 2)},
-                                    torch::kFloat64)
-                          .to(dtype));
-  }
+  add_submap_members(m, field);
   m.register_module("decoder", make_torchscript_decoder(field->decoder()));
-  m.register_attribute("grid_spec", c10::StringType::get(), c10::IValue(spec.to_json().dump()));
   m.register_attribute("info", c10::StringType::get(), c10::IValue(map.info.dump()));
-  // Callees first: define() compiles against the methods defined so far.
-  m.define(kLevelSource);
-  m.define(kToSubmapSource);
-  m.define(features_source(grid));
   m.define(kForwardSource);
   return m;
 }

@@ -5,16 +5,58 @@
 
 namespace higs {
 
+SdfMap SdfMap::single(SdfField field, HierarchicalGrid observed, Json info) {
+  SdfMap m;
+  m.submaps.push_back({std::move(field), std::move(observed)});
+  m.info = std::move(info);
+  return m;
+}
+
+SdfField SdfMap::field(const char* what) const {
+  if (submaps.size() != 1) {
+    throw Error(std::string(what) + " needs a map of one submap; this one has " +
+                std::to_string(submaps.size()));
+  }
+  return submaps[0].field;
+}
+
+HierarchicalGrid SdfMap::observed(const char* what) const {
+  field(what);
+  return submaps[0].observed;
+}
+
+FusedSdfField SdfMap::fused() const {
+  if (submaps.empty()) throw Error("SdfMap: the map has no submaps");
+  std::vector<SdfField> fields;
+  std::vector<HierarchicalGrid> observed;
+  for (const auto& s : submaps) {
+    if (!s.field) throw Error("SdfMap: a submap has no SDF field");
+    fields.push_back(s.field);
+    observed.push_back(s.observed);
+  }
+  return FusedSdfField(std::move(fields), std::move(observed));
+}
+
+int64_t SdfMap::grid_bytes() const {
+  int64_t b = 0;
+  for (const auto& s : submaps) b += s.field->grid()->total_memory_bytes();
+  return b;
+}
+
 void save_sdf_map(const std::string& path, const SdfMap& map) {
-  if (!map.field) throw Error("save_sdf_map: no SDF field to save to '" + path + "'");
-  SdfField field = map.field;  // the holder's non-const accessors; same module
+  if (map.submaps.empty()) throw Error("save_sdf_map: no SDF field to save to '" + path + "'");
   HigsMap out;
-  Submap s;
-  s.T_world_submap = field->T_world_submap();
-  s.grids.emplace("sdf", field->grid());
-  if (map.observed) s.grids.emplace("observed", map.observed);
-  out.submaps.push_back(std::move(s));
-  out.decoders.push_back({"sdf", module_content_hash(*field->decoder())});
+  for (const auto& sm : map.submaps) {
+    if (!sm.field) throw Error("save_sdf_map: a submap without SDF field for '" + path + "'");
+    SdfField field = sm.field;  // the holder's non-const accessors; same module
+    Submap s;
+    s.T_world_submap = field->T_world_submap();
+    s.grids.emplace("sdf", field->grid());
+    if (sm.observed) s.grids.emplace("observed", sm.observed);
+    out.submaps.push_back(std::move(s));
+  }
+  SdfField first = map.submaps[0].field;
+  out.decoders.push_back({"sdf", module_content_hash(*first->decoder())});
   out.info = map.info;
   save_map(path, out);
 }
@@ -23,44 +65,37 @@ SdfMap load_sdf_map(const std::string& path, SdfDecoder decoder, bool allow_othe
                     torch::Device device) {
   HigsMap m = load_map(path, device);
   const std::string where = "map file '" + path + "'";
-  if (m.submaps.size() != 1) {
-    throw Error(where + " holds " + std::to_string(m.submaps.size()) +
-                " submaps; an SDF map holds one");
-  }
-  auto& grids = m.submaps[0].grids;
-  auto sdf = grids.find("sdf");
-  if (sdf == grids.end()) throw Error(where + " has no \"sdf\" grid");
+  if (m.submaps.empty()) throw Error(where + " holds no submaps");
   if (!allow_other_decoder) check_decoder_hash(m, "sdf", *decoder, path);
-  SdfMap out;
   decoder->to(device);
-  out.field = SdfField(sdf->second, decoder, m.submaps[0].T_world_submap);
-  out.field->to(device);
-  auto obs = grids.find("observed");
-  if (obs != grids.end()) {
-    const GridSpec& spec = obs->second->spec();
-    if (spec.num_levels() != 1 || spec.levels[0].feature_dim != 1 || spec.levels[0].sparse) {
-      throw Error(where + ": the \"observed\" grid must have one dense level of 1 feature");
+  SdfMap out;
+  for (size_t i = 0; i < m.submaps.size(); ++i) {
+    auto& grids = m.submaps[i].grids;
+    const std::string sub = where + " submap " + std::to_string(i);
+    auto sdf = grids.find("sdf");
+    if (sdf == grids.end()) throw Error(sub + " has no \"sdf\" grid");
+    SdfSubmap s;
+    s.field = SdfField(sdf->second, decoder, m.submaps[i].T_world_submap);
+    s.field->to(device);
+    auto obs = grids.find("observed");
+    if (obs != grids.end()) {
+      const GridSpec& spec = obs->second->spec();
+      if (spec.num_levels() != 1 || spec.levels[0].feature_dim != 1 || spec.levels[0].sparse) {
+        throw Error(sub + ": the \"observed\" grid must have one dense level of 1 feature");
+      }
+      s.observed = obs->second;
     }
-    out.observed = obs->second;
+    out.submaps.push_back(std::move(s));
   }
   out.info = m.info;
   return out;
 }
 
 torch::Tensor observed_mask(const SdfMap& map, const torch::Tensor& points_world) {
-  if (!map.observed) return torch::ones({points_world.size(0)}, torch::kBool);
-  torch::NoGradGuard no_grad;
-  // Same submap frame as the SDF grid. The query interpolates 0/1 vertex
-  // values, so a value of 1 means all 8 cell vertices were observed.
-  const Eigen::Matrix4d T = map.field->T_world_submap().inverse();
-  auto R = torch::empty({3, 3}, torch::kFloat64);
-  auto t = torch::empty({3}, torch::kFloat64);
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) R[i][j] = T(i, j);
-    t[i] = T(i, 3);
+  if (map.submaps.size() == 1 && !map.submaps[0].observed) {
+    return torch::ones({points_world.size(0)}, torch::kBool);  // as before: no observed grid = all observed
   }
-  auto p = torch::addmm(t.to(points_world.dtype()), points_world, R.to(points_world.dtype()).t());
-  return map.observed->query(p).squeeze(1) > 1.0 - 1e-4;
+  return map.fused()->observed_any(points_world);
 }
 
 }  // namespace higs

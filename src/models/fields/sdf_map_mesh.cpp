@@ -18,14 +18,50 @@ torch::Tensor lattice_points(const Eigen::Vector3d& origin, double v, const std:
 
 }  // namespace
 
+namespace {
+
+// A map of several submaps: the lattice is axis-aligned in the world frame
+// over the box around every submap, at the finest observed-grid spacing; a
+// coarse vertex counts as observed when some submap observed it.
+TriangleMesh extract_fused_mesh(const SdfMap& map, const MarchingCubesConfig& config, double band_m) {
+  FusedSdfField fused = map.fused();
+  const auto [lo, hi] = fused->world_bounds();
+  double v = 0;
+  for (const auto& s : map.submaps) {
+    const double sv = s.observed ? s.observed->spec().levels[0].voxel_size_m
+                                 : s.field->grid()->spec().levels.back().voxel_size_m;
+    v = v == 0 ? sv : std::min(v, sv);
+  }
+  GridSpec world;
+  world.bounds_min = lo;
+  world.bounds_max = hi;
+  world.levels = {LevelSpec{v, 1, false}};
+  GridInitConfig zeros;
+  zeros.type = "zeros";
+  HierarchicalGrid observed(world, zeros);
+  const auto r = world.resolution(0);
+  const auto vertices = lattice_points(lo, v, r);
+  std::vector<torch::Tensor> marks;
+  for (int64_t i = 0; i < vertices.size(0); i += 1 << 18) {
+    marks.push_back(fused->observed_any(vertices.slice(0, i, std::min<int64_t>(vertices.size(0), i + (1 << 18)))));
+  }
+  observed->set_level(0, torch::cat(marks).to(torch::kFloat32).reshape({-1, 1}));
+  return extract_field_mesh([fused](const torch::Tensor& p) mutable { return fused->sdf_no_grad(p); }, world,
+                            observed, config, band_m);
+}
+
+}  // namespace
+
 TriangleMesh extract_sdf_map_mesh(const SdfMap& map, const MarchingCubesConfig& config, double band_m) {
-  if (!map.field) throw Error("extract_sdf_map_mesh: the map has no SDF field");
+  if (map.empty()) throw Error("extract_sdf_map_mesh: the map has no SDF field");
   torch::NoGradGuard no_grad;
-  SdfField field = map.field;  // the holder's non-const accessors; same module
+  if (map.num_submaps() > 1) return extract_fused_mesh(map, config, band_m);
+  SdfField field = map.submaps[0].field;  // the holder's non-const accessors; same module
+  const HierarchicalGrid& map_observed = map.submaps[0].observed;
   const Eigen::Matrix4d& T = field->T_world_submap();
   if (T.isIdentity()) {
     return extract_field_mesh([field](const torch::Tensor& p) mutable { return field->sdf_no_grad(p); },
-                              field->grid()->spec(), map.observed, config, band_m);
+                              field->grid()->spec(), map_observed, config, band_m);
   }
   // The lattice lives in the submap frame (axis-aligned with the grid), so
   // the field is sampled at world points R p + t.
@@ -35,7 +71,7 @@ TriangleMesh extract_sdf_map_mesh(const SdfMap& map, const MarchingCubesConfig& 
   const PointFunction sdf_submap = [&](const torch::Tensor& p_submap) {
     return field->sdf_no_grad(torch::addmm(t, p_submap, R.t()));
   };
-  TriangleMesh mesh = extract_field_mesh(sdf_submap, field->grid()->spec(), map.observed, config, band_m);
+  TriangleMesh mesh = extract_field_mesh(sdf_submap, field->grid()->spec(), map_observed, config, band_m);
   if (mesh.num_vertices() > 0) {
     mesh.vertices = torch::addmm(t, mesh.vertices, R.t());
     if (mesh.normals.defined()) mesh.normals = torch::matmul(mesh.normals, R.t());

@@ -23,6 +23,9 @@ constexpr double kAutoMeshBand = 0.0;
 
 // The map's field over its grid bounds (submap frame), coarse lattice = the
 // observed grid's; vertices and normals are returned in the world frame.
+// A map of several submaps is meshed through its fused field
+// (fused_sdf_field.h) on a world-frame lattice over the box around all
+// submaps; a coarse vertex is observed when some submap observed it.
 TriangleMesh extract_sdf_map_mesh(const SdfMap& map, const MarchingCubesConfig& config,
                                   double band_m = kAutoMeshBand);
 

@@ -72,8 +72,7 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
   t0 = Clock::now();
   out.mapping = map_local(bank, decoder, c.mapping, std::move(encoders));
   breakdown["mapping"] = seconds_since(t0);
-  out.map.field = out.mapping.field;
-  out.map.observed = out.mapping.observed;
+  out.map = SdfMap::single(out.mapping.field, out.mapping.observed);
 
   t0 = Clock::now();
   MarchingCubesConfig mesh_config;
@@ -97,9 +96,9 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
     m["fscore_threshold_m"] = r.threshold_m;
     m["eval"] = r.to_json();
   }
-  const auto& grid = out.map.field->grid();
+  const auto& grid = out.mapping.field->grid();
   int64_t decoder_bytes = 0;
-  for (const auto& p : out.map.field->decoder()->parameters()) decoder_bytes += p.numel() * int64_t(p.element_size());
+  for (const auto& p : out.mapping.field->decoder()->parameters()) decoder_bytes += p.numel() * int64_t(p.element_size());
   m["map_bytes"] = grid->total_memory_bytes() + decoder_bytes;
   m["map_grid_bytes"] = grid->total_memory_bytes();
   m["frames"] = n;

@@ -3,6 +3,8 @@
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
 
+#include <cmath>
+
 namespace higs {
 
 ObservedGridBuilder::ObservedGridBuilder(const GridSpec& map_spec, double voxel_size_m) {
@@ -30,6 +32,42 @@ void ObservedGridBuilder::add(const torch::Tensor& points) {
   if (c.size(0) == 0) return;
   const int64_t cy = res[1] - 1, cz = res[2] - 1;
   cells_.index_fill_(0, c.select(1, 0) * (cy * cz) + c.select(1, 1) * cz + c.select(1, 2), 1);
+}
+
+void ObservedGridBuilder::regrid(const GridSpec& map_spec) {
+  ObservedGridBuilder next(map_spec, spec_.levels[0].voxel_size_m);
+  const double v = spec_.levels[0].voxel_size_m;
+  const auto r_old = spec_.resolution(0), r_new = next.spec_.resolution(0);
+  std::array<int64_t, 3> off{};
+  for (int a = 0; a < 3; ++a) {
+    const double cells = (spec_.bounds_min[a] - map_spec.bounds_min[a]) / v;
+    off[a] = int64_t(std::llround(cells));
+    if (std::abs(cells - double(off[a])) > 1e-6) {
+      throw Error("observed grid: the new bounds are not a whole number of " + std::to_string(v) +
+                  " m voxels away from the old ones");
+    }
+  }
+  // Overlap of the old cell box (shifted by off) with the new one, per axis.
+  std::array<int64_t, 3> lo_old{}, lo_new{}, len{};
+  for (int a = 0; a < 3; ++a) {
+    const int64_t start_new = std::max<int64_t>(0, off[a]);
+    const int64_t end_new = std::min<int64_t>(r_new[a] - 1, off[a] + r_old[a] - 1);
+    len[a] = std::max<int64_t>(0, end_new - start_new);
+    lo_new[a] = start_new;
+    lo_old[a] = start_new - off[a];
+  }
+  if (len[0] > 0 && len[1] > 0 && len[2] > 0) {
+    const auto src = cells_.view({r_old[0] - 1, r_old[1] - 1, r_old[2] - 1})
+                         .slice(0, lo_old[0], lo_old[0] + len[0])
+                         .slice(1, lo_old[1], lo_old[1] + len[1])
+                         .slice(2, lo_old[2], lo_old[2] + len[2]);
+    next.cells_.view({r_new[0] - 1, r_new[1] - 1, r_new[2] - 1})
+        .slice(0, lo_new[0], lo_new[0] + len[0])
+        .slice(1, lo_new[1], lo_new[1] + len[1])
+        .slice(2, lo_new[2], lo_new[2] + len[2])
+        .copy_(src);
+  }
+  *this = std::move(next);
 }
 
 namespace {

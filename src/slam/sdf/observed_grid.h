@@ -20,6 +20,12 @@ class ObservedGridBuilder {
   // points: [N,3] float32, grid frame. Points outside the bounds are ignored.
   void add(const torch::Tensor& points);
 
+  // Moves the marks onto the bounds of `map_spec` (a grown map, whose bounds
+  // differ from the old ones by whole lattice voxels): marks inside both
+  // boxes are kept, new cells start unvisited. Throws higs::Error when the
+  // lattices do not line up.
+  void regrid(const GridSpec& map_spec);
+
   // Fraction of lattice vertices marked so far.
   double fraction_observed() const;
 

@@ -19,14 +19,14 @@ double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b) {
 
 // Features of the C++ model at world points (the fused query in the submap frame).
 torch::Tensor cpp_features(SdfMap map, const torch::Tensor& points_world) {
-  const Eigen::Matrix4d T = map.field->T_world_submap().inverse();
+  const Eigen::Matrix4d T = map.field()->T_world_submap().inverse();
   auto R = torch::empty({3, 3}, torch::kFloat64), t = torch::empty({3}, torch::kFloat64);
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) R[i][j] = T(i, j);
     t[i] = T(i, 3);
   }
   torch::NoGradGuard no_grad;
-  return map.field->grid()->query(
+  return map.field()->grid()->query(
       torch::addmm(t.to(torch::kFloat32), points_world, R.to(torch::kFloat32).t()));
 }
 
@@ -43,7 +43,7 @@ void expect_map_parity(SdfMap map, torch::jit::Module& m, const torch::Tensor& p
   const auto f_ts = m.get_method("features")({pts}).toTensor();
   const double df = max_abs_diff(f_cpp, f_ts);
   EXPECT_LT(df, kTol);
-  const auto h_cpp = map.field->forward(pts);
+  const auto h_cpp = map.field()->forward(pts);
   const auto h_ts = m.forward({pts}).toTensor();
   const double dh = max_abs_diff(h_cpp, h_ts);
   EXPECT_LT(dh, kTol);
@@ -69,8 +69,8 @@ TEST(TorchScriptExport, PosedMapAppliesWorldToSubmapTransform) {
 
 TEST(TorchScriptExport, SparseLevelFeaturesMatchFusedQuery) {
   SdfMap map = test::random_map(true, test::tilted_pose(), 5);
-  ASSERT_GT(map.field->grid()->num_feature_rows(1), 0);
-  ASSERT_LT(map.field->grid()->num_feature_rows(1), map.field->grid()->spec().num_vertices(1));
+  ASSERT_GT(map.field()->grid()->num_feature_rows(1), 0);
+  ASSERT_LT(map.field()->grid()->num_feature_rows(1), map.field()->grid()->spec().num_vertices(1));
   auto m = round_trip(map, "ts_sparse");
   const auto pts = test::probe_points(map, 4000, 6);
   expect_map_parity(map, m, pts);
@@ -84,7 +84,7 @@ TEST(TorchScriptExport, SdfAndGradientMatchesSdfField) {
   SdfMap map = test::random_map(false, test::tilted_pose(), 7);
   auto m = round_trip(map, "ts_grad");
   const auto pts = test::probe_points(map, 2000, 8);
-  const auto [h_cpp, g_cpp] = map.field->sdf_and_gradient(pts);
+  const auto [h_cpp, g_cpp] = map.field()->sdf_and_gradient(pts);
   const auto out = m.get_method("sdf_and_gradient")({pts}).toTuple();
   EXPECT_LT(max_abs_diff(h_cpp, out->elements()[0].toTensor()), kTol);
   // Gradients scale with 1/voxel and the random weights, so compare relatively.
@@ -129,7 +129,7 @@ TEST(TorchScriptExport, ExportedTensorsAreCopies) {
   const auto pts = test::probe_points(map, 500, 12);
   torch::NoGradGuard no_grad;
   const auto before = m.forward({pts}).toTensor().clone();
-  map.field->grid()->level_features(1).add_(1.0);
+  map.field()->grid()->level_features(1).add_(1.0);
   EXPECT_EQ(max_abs_diff(before, m.forward({pts}).toTensor()), 0.0);
   EXPECT_FALSE(m.attr("level1_features").toTensor().requires_grad());
 }

@@ -64,9 +64,7 @@ TEST(ObservedMesh, FieldPathMatchesTheMapPath) {
   c.min_rays_per_epoch = 0;
   const RayBank bank = tiny_bank(c.sampling);
   const LocalMappingResult m = map_local(bank, test::mean_decoder(), c);
-  SdfMap map;
-  map.field = m.field;
-  map.observed = m.observed;
+  const SdfMap map = SdfMap::single(m.field, m.observed);
   MarchingCubesConfig mc;
   mc.voxel_size_m = 0.05;
   const TriangleMesh a = extract_sdf_map_mesh(map, mc);

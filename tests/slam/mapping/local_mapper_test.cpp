@@ -86,9 +86,7 @@ TEST(ObservedGrid, MarksTheCellsOfAddedPoints) {
   GridSpec spec = GridSpec::default_sdf({0, 0, 0}, {2, 2, 2});
   ObservedGridBuilder b(spec, 0.1);
   b.add(torch::tensor({{0.55f, 0.55f, 0.55f}, {5.0f, 5.0f, 5.0f}}));
-  SdfMap map;
-  map.field = SdfField(HierarchicalGrid(spec), test::mean_decoder());
-  map.observed = b.build();
+  const SdfMap map = SdfMap::single(SdfField(HierarchicalGrid(spec), test::mean_decoder()), b.build());
   const auto m = observed_mask(map, torch::tensor({{0.52f, 0.58f, 0.51f}, {1.5f, 1.5f, 1.5f}}));
   EXPECT_TRUE(m[0].item<bool>());
   EXPECT_FALSE(m[1].item<bool>());

@@ -10,6 +10,9 @@ void add_query_command(CLI::App& app, AppState& state);
 void add_mesh_command(CLI::App& app, AppState& state);
 void add_eval_command(CLI::App& app, AppState& state);
 void add_render_command(CLI::App& app, AppState& state);
+void add_slam_command(CLI::App& app, AppState& state);
+void add_localize_command(CLI::App& app, AppState& state);
+void add_eval_traj_command(CLI::App& app, AppState& state);
 void add_train_decoder_command(CLI::App& app, AppState& state);
 void add_train_encoder_command(CLI::App& app, AppState& state);
 
@@ -21,6 +24,9 @@ void add_infer_commands(CLI::App& app, AppState& state) {
   add_mesh_command(app, state);
   add_eval_command(app, state);
   add_render_command(app, state);
+  add_slam_command(app, state);
+  add_localize_command(app, state);
+  add_eval_traj_command(app, state);
 }
 
 void add_train_commands(CLI::App& app, AppState& state) {

@@ -27,10 +27,10 @@ SdfMap SdfMapInput::load() const {
   SdfDecoder d = load_sdf_decoder(dec);
   d->eval();
   SdfMap out = load_sdf_map(map, d, allow_other_decoder);
-  out.field->eval();
-  const auto& spec = out.field->grid()->spec();
-  spdlog::info("map '{}': {} levels, {} feature bytes, decoder '{}'", map, spec.num_levels(),
-               out.field->grid()->total_memory_bytes(), dec);
+  for (auto& s : out.submaps) s.field->eval();
+  const auto& spec = out.submaps[0].field->grid()->spec();
+  spdlog::info("map '{}': {} submap(s), {} levels, {} feature bytes, decoder '{}'", map, out.num_submaps(),
+               spec.num_levels(), out.grid_bytes(), dec);
   return out;
 }
 

@@ -10,9 +10,9 @@
 #include <memory>
 
 #include "cli/common/app.h"
+#include "cli/common/dataset_input.h"
 #include "cli/common/weights.h"
 #include "core/data/open_dataset.h"
-#include "core/data/synth_dataset.h"
 #include "core/base/error.h"
 #include "core/base/file_util.h"
 #include "core/io/ply_io.h"
@@ -36,29 +36,12 @@ struct MapOptions {
 
 // sdf_slice.png: the map's SDF at one height, unobserved space grey (Fig. 5).
 void write_map_slice(const std::string& path, const SdfMap& map, double z_m) {
-  SdfField field = map.field;
+  SdfField field = map.field("sdf_slice.png");
   const GridSpec& spec = field->grid()->spec();
   if (!std::isfinite(z_m)) z_m = spec.bounds_min.z() + 0.4 * (spec.bounds_max.z() - spec.bounds_min.z());
   write_sdf_slice_png(
       path, [&field](const torch::Tensor& p) { return field->sdf_no_grad(p); }, spec.bounds_min,
       spec.bounds_max, z_m, 0.02, [&map](const torch::Tensor& p) { return observed_mask(map, p); });
-}
-
-// "synth:SEED[:FRAMES]" uses the "synth" config section (image size, noise,
-// scene) so that tiny or custom rooms can be mapped without a folder; any
-// other spec goes through open_dataset.
-std::unique_ptr<Dataset> open_for_mapping(const std::string& spec, const Json& doc,
-                                          Json& synth_config) {
-  const auto synth = parse_synth_spec(spec);
-  if (!synth) return open_dataset(spec);
-  SynthDatasetConfig c = SynthDatasetConfig::from_json(doc.value("synth", Json::object()), "synth");
-  c.seed = synth->seed;
-  if (synth->frames > 0) c.frames = synth->frames;
-  c.features = false;  // geometry only: mapping never reads the features
-  c.utterances = false;
-  c.validate("synth");
-  synth_config = c.to_json();
-  return std::make_unique<SynthDataset>(c);
 }
 
 Json run_map(const AppState& state, const MapOptions& o) {
@@ -76,7 +59,7 @@ Json run_map(const AppState& state, const MapOptions& o) {
   }
 
   Json synth_config;
-  auto ds = open_for_mapping(o.dataset, doc, synth_config);
+  auto ds = open_cli_dataset(o.dataset, doc, synth_config);
   spdlog::info("map: dataset '{}' ({} frames), decoder '{}'", o.dataset, ds->size(), decoder_path);
   SdfMapRunResult r = run_sdf_mapping(*ds, decoder, config, encoders);
 
@@ -89,7 +72,7 @@ Json run_map(const AppState& state, const MapOptions& o) {
   if (config.mapping.initialisation == "no-ed") {
     // The decoder was trained with this map: it travels with it.
     map_decoder = (out / "decoder.pt").string();
-    save_sdf_decoder(map_decoder, r.map.field->decoder());
+    save_sdf_decoder(map_decoder, r.mapping.field->decoder());
   }
   r.map.info["decoder_file"] = map_decoder;
   save_sdf_map((out / "map.higs").string(), r.map);

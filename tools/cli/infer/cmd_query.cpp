@@ -23,9 +23,11 @@ struct QueryOptions {
 void run_query(const AppState& state, const QueryOptions& o) {
   resolve_config(state.opts, {});  // no settings of its own; rejects stray --set sections
   SdfMap map = o.input.load();
+  // The world field (Submap Fusion over every submap; one submap = its field).
+  FusedSdfField field = map.fused();
   // Only the point gradient is wanted: constant features and weights keep
   // autograd from computing theirs.
-  for (auto& p : map.field->parameters()) p.requires_grad_(false);
+  for (auto& p : field->parameters()) p.requires_grad_(false);
   const torch::Tensor pts = read_points_file(o.points);
   const int64_t n = pts.size(0);
   spdlog::info("query: {} points from '{}'", n, o.points);
@@ -36,9 +38,9 @@ void run_query(const AppState& state, const QueryOptions& o) {
     const torch::Tensor p = pts.slice(0, i, std::min(n, i + o.batch));
     torch::Tensor sdf, grad;
     if (o.no_gradient) {
-      sdf = map.field->sdf_no_grad(p);
+      sdf = field->sdf_no_grad(p);
     } else {
-      std::tie(sdf, grad) = map.field->sdf_and_gradient(p);
+      std::tie(sdf, grad) = field->sdf_and_gradient(p);
     }
     torch::NoGradGuard no_grad;
     const torch::Tensor observed = observed_mask(map, p).to(torch::kFloat32).unsqueeze(1);

@@ -1,0 +1,21 @@
+#include "cli/common/dataset_input.h"
+
+#include "core/data/open_dataset.h"
+#include "core/data/synth_dataset.h"
+
+namespace higs::cli {
+
+std::unique_ptr<Dataset> open_cli_dataset(const std::string& spec, const Json& doc, Json& synth_config) {
+  const auto synth = parse_synth_spec(spec);
+  if (!synth) return open_dataset(spec);
+  SynthDatasetConfig c = SynthDatasetConfig::from_json(doc.value("synth", Json::object()), "synth");
+  c.seed = synth->seed;
+  if (synth->frames > 0) c.frames = synth->frames;
+  c.features = false;  // geometry only: mapping never reads the features
+  c.utterances = false;
+  c.validate("synth");
+  synth_config = c.to_json();
+  return std::make_unique<SynthDataset>(c);
+}
+
+}  // namespace higs::cli
