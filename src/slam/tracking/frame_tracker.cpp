@@ -26,6 +26,7 @@ TrackingConfig TrackingConfig::from_json(const Json& j, const std::string& path)
   r.get("iterations", c.iterations);
   r.get("min_iterations", c.min_iterations);
   r.get("learning_rate", c.learning_rate);
+  r.get("final_lr_factor", c.final_lr_factor);
   r.get("convergence_m", c.convergence_m);
   r.section("sampling", c.sampling);
   r.section("loss", c.loss);
@@ -37,7 +38,8 @@ TrackingConfig TrackingConfig::from_json(const Json& j, const std::string& path)
 
 Json TrackingConfig::to_json() const {
   return {{"iterations", iterations},         {"min_iterations", min_iterations},
-          {"learning_rate", learning_rate},   {"convergence_m", convergence_m},
+          {"learning_rate", learning_rate},   {"final_lr_factor", final_lr_factor},
+          {"convergence_m", convergence_m},
           {"sampling", sampling.to_json()},   {"loss", loss.to_json()},
           {"trust_region", trust_region.to_json()}};
 }
@@ -48,6 +50,8 @@ void TrackingConfig::validate(const std::string& path) const {
                  min_iterations);
   config_require(std::isfinite(learning_rate) && learning_rate > 0,
                  config_key_path(path, "learning_rate"), "must be > 0", learning_rate);
+  config_require(std::isfinite(final_lr_factor) && final_lr_factor > 0 && final_lr_factor <= 1,
+                 config_key_path(path, "final_lr_factor"), "must be in (0, 1]", final_lr_factor);
   config_require(std::isfinite(convergence_m) && convergence_m >= 0,
                  config_key_path(path, "convergence_m"), "must be >= 0", convergence_m);
   sampling.validate(config_key_path(path, "sampling"));
@@ -83,6 +87,8 @@ TrackingResult track_frame(const WorldSdf& sdf, const FrameSamples& samples, con
     return sdf_loss(sdf(torch::addmm(t, p, R.t())), samples.bound, c.loss).total;
   };
   for (int it = 0; it < c.iterations; ++it) {
+    const double lr = c.learning_rate * std::pow(c.final_lr_factor, double(it) / std::max(1, c.iterations - 1));
+    static_cast<torch::optim::AdamOptions&>(opt.param_groups()[0].options()).lr(lr);
     opt.zero_grad();
     const auto cost = sdf_cost(corrected_pose(T_hat_t, eps));
     if (it == 0) out.initial_cost = cost.item<double>();

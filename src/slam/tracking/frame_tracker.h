@@ -28,7 +28,11 @@ namespace higs {
 struct TrackingConfig {
   int iterations = 40;           // at most, per frame
   int min_iterations = 5;        // before the convergence test may stop
-  double learning_rate = 2e-3;   // Adam on eps (radians and metres)
+  double learning_rate = 1e-3;   // Adam on eps (radians and metres)
+  // The step decays exponentially to learning_rate * final_lr_factor over
+  // the iterations: Adam's steps keep their size whatever the gradient, so
+  // without decay the pose keeps jittering by ~learning_rate at the end.
+  double final_lr_factor = 0.05;
   double convergence_m = 1e-4;   // pose step below which tracking stops
   SdfSamplingConfig sampling = default_sampling();
   SdfLossConfig loss;

@@ -55,9 +55,11 @@ class ConstantVelocityOdometry : public OdometrySource {
 Eigen::Matrix3Xf icp_points(const Frame& f, int stride, double max_depth_m) {
   torch::Tensor p;
   if (f.depth.defined()) {
-    auto depth = f.depth.slice(0, 0, f.depth.size(0), stride).slice(1, 0, f.depth.size(1), stride).contiguous();
-    depth = torch::where(depth <= float(max_depth_m), depth, torch::zeros_like(depth));
-    p = f.camera.scaled(1.0 / stride).unproject(depth);
+    // Every stride-th pixel per axis kept, the rest marked invalid.
+    auto keep = torch::zeros_like(f.depth, torch::kBool);
+    keep.slice(0, 0, keep.size(0), stride).slice(1, 0, keep.size(1), stride).fill_(true);
+    keep = keep.logical_and(f.depth <= float(max_depth_m));
+    p = f.camera.unproject(torch::where(keep, f.depth, torch::zeros_like(f.depth)));
   } else if (f.points.defined()) {
     p = f.points.to(torch::kFloat32).slice(0, 0, f.points.size(0), stride);
     const auto r = p.norm(2, 1);
@@ -77,9 +79,9 @@ class IcpOdometry : public OdometrySource {
   explicit IcpOdometry(const OdometrySourceConfig& c) : c_(c) {}
   std::string name() const override { return "icp"; }
   Eigen::Matrix4d motion(const Frame& f, int64_t) override {
-    Eigen::Matrix3Xf cur = icp_points(f, c_.icp_pixel_stride, c_.icp_max_depth_m);
+    IcpCloud cur = prepare_icp_cloud(icp_points(f, c_.icp_pixel_stride, c_.icp_max_depth_m), c_.icp);
     Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-    if (prev_.cols() > 0) {
+    if (have_prev_) {
       // target = previous frame, source = current: T_prev_cur, started from
       // the last motion (constant velocity).
       try {
@@ -91,16 +93,25 @@ class IcpOdometry : public OdometrySource {
       velocity_ = m;
     }
     prev_ = std::move(cur);
+    have_prev_ = true;
     return m;
   }
 
  private:
   OdometrySourceConfig c_;
-  Eigen::Matrix3Xf prev_;
+  IcpCloud prev_;
+  bool have_prev_ = false;
   Eigen::Matrix4d velocity_ = Eigen::Matrix4d::Identity();
 };
 
 }  // namespace
+
+IcpConfig OdometrySourceConfig::default_icp() {
+  IcpConfig c;
+  c.voxel_m = 0.08;
+  c.max_iterations = 10;
+  return c;
+}
 
 OdometrySourceConfig OdometrySourceConfig::from_json(const Json& j, const std::string& path) {
   OdometrySourceConfig c;

@@ -22,10 +22,15 @@
 namespace higs {
 
 struct OdometrySourceConfig {
-  IcpConfig icp;
-  int icp_pixel_stride = 2;      // every n-th pixel per axis enters ICP
+  IcpConfig icp = default_icp();
+  int icp_pixel_stride = 4;      // every n-th pixel per axis enters ICP
   double icp_max_depth_m = 6.0;  // farther (noisier) depth is left out of ICP
 
+  // GICP at 8 cm voxels, 10 iterations: on 40 frames of synth:0 (320x240)
+  // 2.2 cm ATE at 117 ms per frame, against 4.0 cm at 1018 ms with every
+  // 2nd pixel, 4 cm voxels and 30 iterations (the denser noisy cloud is no
+  // more accurate).
+  static IcpConfig default_icp();
   static OdometrySourceConfig from_json(const Json& j, const std::string& path);
   Json to_json() const;
   void validate(const std::string& path) const;  // throws higs::Error

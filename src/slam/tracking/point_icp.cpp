@@ -105,13 +105,33 @@ void IcpConfig::validate(const std::string& path) const {
                  normal_neighbours);
 }
 
-IcpResult icp_align(const Eigen::Matrix3Xf& source, const Eigen::Matrix3Xf& target,
-                    const Eigen::Matrix4d& guess, const IcpConfig& c) {
-  const auto src = to_cloud(source, c.voxel_m);
-  const auto dst = to_cloud(target, c.voxel_m);
-  if (src->size() < 10 || dst->size() < 10) {
+struct IcpCloud::Impl {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr points;
+  pcl::PointCloud<pcl::PointNormal>::Ptr with_normals;  // point-to-plane only
+};
+
+IcpCloud::IcpCloud() : impl_(std::make_unique<Impl>()) {}
+IcpCloud::~IcpCloud() = default;
+IcpCloud::IcpCloud(IcpCloud&&) noexcept = default;
+IcpCloud& IcpCloud::operator=(IcpCloud&&) noexcept = default;
+int IcpCloud::size() const { return impl_->points ? int(impl_->points->size()) : 0; }
+
+IcpCloud prepare_icp_cloud(const Eigen::Matrix3Xf& points, const IcpConfig& c) {
+  IcpCloud out;
+  out.impl_->points = to_cloud(points, c.voxel_m);
+  if (c.method == "point-to-plane" && out.impl_->points->size() >= 10) {
+    out.impl_->with_normals = with_normals(out.impl_->points, c.normal_neighbours);
+  }
+  return out;
+}
+
+IcpResult icp_align(const IcpCloud& source, const IcpCloud& target, const Eigen::Matrix4d& guess,
+                    const IcpConfig& c) {
+  const auto& src = source.impl().points;
+  const auto& dst = target.impl().points;
+  if (!src || !dst || src->size() < 10 || dst->size() < 10) {
     throw Error("icp: too few points after " + std::to_string(c.voxel_m) + " m downsampling (source " +
-                std::to_string(src->size()) + ", target " + std::to_string(dst->size()) + ")");
+                std::to_string(source.size()) + ", target " + std::to_string(target.size()) + ")");
   }
   IcpResult r;
   if (c.method == "gicp") {
@@ -121,14 +141,22 @@ IcpResult icp_align(const Eigen::Matrix3Xf& source, const Eigen::Matrix3Xf& targ
     gicp.setInputTarget(dst);
     r = run_registration(gicp, c, guess);
   } else {
+    if (!source.impl().with_normals || !target.impl().with_normals) {
+      throw Error("icp: point-to-plane needs clouds prepared with method \"point-to-plane\"");
+    }
     pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal> icp;
-    icp.setInputSource(with_normals(src, c.normal_neighbours));
-    icp.setInputTarget(with_normals(dst, c.normal_neighbours));
+    icp.setInputSource(source.impl().with_normals);
+    icp.setInputTarget(target.impl().with_normals);
     r = run_registration(icp, c, guess);
   }
   r.source_points = int(src->size());
   r.target_points = int(dst->size());
   return r;
+}
+
+IcpResult icp_align(const Eigen::Matrix3Xf& source, const Eigen::Matrix3Xf& target,
+                    const Eigen::Matrix4d& guess, const IcpConfig& c) {
+  return icp_align(prepare_icp_cloud(source, c), prepare_icp_cloud(target, c), guess, c);
 }
 
 }  // namespace higs

@@ -5,6 +5,7 @@
 // alignment. Free of torch so the PCL headers stay out of torch units.
 #pragma once
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 
 #include "core/base/config.h"
@@ -32,9 +33,32 @@ struct IcpResult {
   int target_points = 0;
 };
 
-// source, target: 3xN point sets (metres). Returns T with target ~ T * source,
-// starting from `guess`. Throws higs::Error when a cloud has fewer than 10
-// points after downsampling.
+// A cloud prepared for registration once: downsampled, with its normals
+// (point-to-plane) and search tree, so that frame-to-frame odometry
+// prepares each frame once instead of twice. Opaque: PCL stays in the .cpp.
+class IcpCloud {
+ public:
+  IcpCloud();
+  ~IcpCloud();
+  IcpCloud(IcpCloud&&) noexcept;
+  IcpCloud& operator=(IcpCloud&&) noexcept;
+  int size() const;
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  friend IcpCloud prepare_icp_cloud(const Eigen::Matrix3Xf&, const IcpConfig&);
+  std::unique_ptr<Impl> impl_;
+};
+
+// points: 3xN (metres; non-finite columns are dropped).
+IcpCloud prepare_icp_cloud(const Eigen::Matrix3Xf& points, const IcpConfig& config);
+
+// Returns T with target ~ T * source, starting from `guess`. Throws
+// higs::Error when a cloud has fewer than 10 points after downsampling.
+IcpResult icp_align(const IcpCloud& source, const IcpCloud& target, const Eigen::Matrix4d& guess,
+                    const IcpConfig& config);
+// Same on raw 3xN point sets (prepared here).
 IcpResult icp_align(const Eigen::Matrix3Xf& source, const Eigen::Matrix3Xf& target,
                     const Eigen::Matrix4d& guess, const IcpConfig& config);
 

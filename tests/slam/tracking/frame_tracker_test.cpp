@@ -22,6 +22,7 @@ TEST(FrameTracker, RecoversAKnownPerturbationOnAnExactRoomMap) {
   TrackingConfig c;
   c.iterations = 200;
   c.learning_rate = 2e-3;
+  c.final_lr_factor = 1.0;  // a constant step: the start error is far larger than a frame's
   c.trust_region.radius_m = 0.2;  // wider than the 3 deg / 5 cm start error
   for (int k : {3, 8}) {
     const Frame f = ds->frame(k);
