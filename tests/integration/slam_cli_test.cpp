@@ -8,6 +8,7 @@
 
 #include "core/base/config.h"
 #include "core/geometry/trajectory.h"
+#include "core/io/image_io.h"
 #include "core/map/map_file.h"
 #include "support/test_util.h"
 
@@ -72,6 +73,10 @@ TEST(SlamCli, WritesEveryOutputOnATinyRoom) {
   const auto me = test::run_command(test::bin("higs_infer") + " --quiet mesh --map " + dir + "/out/map.higs --decoder " +
                                     decoder_path() + " --voxel 0.05 --out " + dir + "/m.ply");
   ASSERT_EQ(me.exit_code, 0) << me.output;
+  const auto re = test::run_command(test::bin("higs_infer") + " --quiet render --map " + dir + "/out/map.higs --decoder " +
+                                    decoder_path() + " --map-voxel 0.05 --width 64 --height 48 --out " + dir + "/r.png");
+  ASSERT_EQ(re.exit_code, 0) << re.output;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/r.png"));
 }
 
 TEST(SlamCli, BadInputEndsWithOneLine) {
@@ -93,6 +98,22 @@ TEST(SlamCli, BadInputEndsWithOneLine) {
                         "/o --initial-pose \"0 0 nan 0 0 0 1\"");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("--initial-pose"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  // --odometry gt on a TUM sequence without groundtruth.txt.
+  const std::string tum = dir + "/tum";
+  std::filesystem::create_directories(tum + "/depth");
+  std::string depth_txt = "# timestamp filename\n";
+  for (int i = 0; i < 2; ++i) {
+    const std::string f = "depth/" + std::to_string(i) + ".png";
+    write_depth_png(tum + "/" + f, torch::full({12, 16}, 1.5f), 5000.0);
+    depth_txt += std::to_string(100.0 + i / 30.0) + " " + f + "\n";
+  }
+  std::ofstream(tum + "/depth.txt") << depth_txt;
+  std::ofstream(tum + "/intrinsics.json") << R"({"width": 16, "height": 12, "fx": 12.5, "fy": 12.0, "cx": 7.5, "cy": 5.5})";
+  r = test::run_command(infer + "slam --dataset tum:" + tum + " --odometry gt --decoder " + decoder_path() + " --out " +
+                        dir + "/o4");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("no ground-truth poses"), std::string::npos) << r.output;
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
   // --odometry dataset on a dataset without odometry (a folder without odometry.txt).
   const auto w = test::run_command(infer + "synth --seed 1 --frames 2 --out " + dir +

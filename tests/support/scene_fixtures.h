@@ -10,20 +10,10 @@
 #include "core/data/synth_dataset.h"
 #include "core/synth/sdf.h"
 #include "models/fields/sdf_map_io.h"
+#include "support/room_fixtures.h"
 #include "support/sdf_fixtures.h"
 
 namespace higs::test {
-
-inline std::unique_ptr<SynthDataset> small_room(uint64_t seed, int64_t frames, int width = 160, int height = 120) {
-  SynthDatasetConfig c;
-  c.seed = seed;
-  c.frames = frames;
-  c.features = false;
-  c.utterances = false;
-  c.render.width = width;
-  c.render.height = height;
-  return std::make_unique<SynthDataset>(c);
-}
 
 // The room's exact field over the ground-truth mesh's box plus 0.3 m.
 inline SdfMap exact_room_map(const SynthDataset& ds) {

@@ -6,6 +6,7 @@
 #include <torch/types.h>
 
 #include <Eigen/Geometry>
+#include <functional>
 
 #include "core/base/point_function.h"
 #include "core/grid/grid_spec.h"
@@ -122,6 +123,25 @@ struct Sphere {
   double radius = 0.5;
 };
 
+// An observed grid over the bounds of `spec` at 0.1 m: 1 at the vertices
+// where `marked(position)` holds, else 0.
+inline HierarchicalGrid observed_where(const GridSpec& spec, const std::function<bool(const Eigen::Vector3d&)>& marked) {
+  GridSpec o = spec;
+  o.levels = {{0.1, 1, false}};
+  GridInitConfig zeros;
+  zeros.type = "zeros";
+  HierarchicalGrid observed(o, zeros);
+  const auto r = o.resolution(0);
+  auto v = torch::zeros({o.num_vertices(0), 1});
+  auto va = v.accessor<float, 2>();
+  for (int64_t i = 0; i < r[0]; ++i)
+    for (int64_t j = 0; j < r[1]; ++j)
+      for (int64_t k = 0; k < r[2]; ++k)
+        if (marked(o.vertex_position(0, i, j, k))) va[(i * r[1] + j) * r[2] + k][0] = 1.0f;
+  observed->set_level(0, v);
+  return observed;
+}
+
 // A map over [-1,1]^3 (identity pose) whose field is the sphere SDF
 // interpolated from the fine (0.1 m) vertices: the decoder is
 // h = relu(f_fine0 + 2) - 2 = f_fine0 (|sphere SDF| < 2 inside the bounds).
@@ -143,21 +163,8 @@ inline SdfMap sphere_map(const Sphere& s = {}, double observed_max_x = 2.0) {
 
   SdfMap map = SdfMap::single(SdfField(grid, passthrough_decoder()), HierarchicalGrid(nullptr), {{"scene", "sphere"}});
   if (observed_max_x < 1.0) {
-    GridSpec ospec = spec;
-    ospec.levels = {{0.1, 1, false}};
-    GridInitConfig zeros;
-    zeros.type = "zeros";
-    HierarchicalGrid observed(ospec, zeros);
-    const auto orr = ospec.resolution(0);
-    auto v = torch::zeros({ospec.num_vertices(0), 1});
-    auto va = v.accessor<float, 2>();
-    for (int64_t i = 0; i < orr[0]; ++i)
-      for (int64_t j = 0; j < orr[1]; ++j)
-        for (int64_t k = 0; k < orr[2]; ++k)
-          if (ospec.vertex_position(0, i, j, k).x() <= observed_max_x + 1e-9)
-            va[(i * orr[1] + j) * orr[2] + k][0] = 1.0f;
-    observed->set_level(0, v);
-    map.submaps[0].observed = observed;
+    map.submaps[0].observed =
+        observed_where(spec, [observed_max_x](const Eigen::Vector3d& v) { return v.x() <= observed_max_x + 1e-9; });
   }
   return map;
 }

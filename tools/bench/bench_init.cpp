@@ -84,15 +84,6 @@ std::vector<Scene> load_scenes(const std::vector<uint64_t>& seeds, int64_t frame
   return scenes;
 }
 
-std::string find_kitchen(const std::string& option) {
-  if (option == "none") return "";
-  if (option != "auto") return option;
-  const char* data = std::getenv("HIGS_DATA_DIR");
-  const std::string dir = std::string(data && *data ? data : "../shared/data") + "/7scenes-redkitchen";
-  if (std::filesystem::exists(dir)) return dir;
-  std::printf("(7scenes-redkitchen not found at '%s': synthetic rooms only)\n", dir.c_str());
-  return "";
-}
 
 // Mean F-score per (variant, epochs) over the synthetic rooms, the plot and the targets.
 higs::Json summarise(const std::vector<Point>& points, const std::string& plot_file) {
@@ -192,7 +183,7 @@ int main(int argc, char** argv) {
       higs::bench::write_json(json_file, j);
     };
     std::printf("%-20s %-8s %7s %9s %9s %9s\n", "scene", "variant", "epochs", "time_s", "chamf_cm", "F@5cm%");
-    for (Scene& scene : load_scenes(seeds, frames_n, find_kitchen(kitchen))) {
+    for (Scene& scene : load_scenes(seeds, frames_n, higs::bench::find_shared_data(kitchen, "7scenes-redkitchen"))) {
       const higs::RayBank bank = higs::make_ray_bank(scene.frames, base.sampling);
       const torch::Tensor region = bank.surface_points(300000, 1);
       // One observed grid for every variant and epoch count: the cells that

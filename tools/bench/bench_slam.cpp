@@ -10,7 +10,7 @@
 // frames per second (processing time: odometry + tracking + mapping, not
 // the rendering or loading of frames). Then localisation on a saved map of
 // room 0 (the `map` pipeline with ground-truth poses) from a start 5 cm / 3
-// deg off, on frames rendered with other depth noise. Table, JSON and one
+// deg off, on frames rendered with other depth noise, motion guesses from ICP. Table, JSON and one
 // trajectory plot per run.
 #include <spdlog/spdlog.h>
 
@@ -51,15 +51,6 @@ struct Row {
   higs::Json m;  // run_slam metrics (+ chamfer for real data)
 };
 
-std::string find_kitchen(const std::string& option) {
-  if (option == "none") return "";
-  if (option != "auto") return option;
-  const char* data = std::getenv("HIGS_DATA_DIR");
-  const std::string dir = std::string(data && *data ? data : "../shared/data") + "/7scenes-redkitchen";
-  if (std::filesystem::exists(dir)) return dir;
-  std::printf("(7scenes-redkitchen not found at '%s': synthetic rooms only)\n", dir.c_str());
-  return "";
-}
 
 double rmse(const higs::Json& m, const char* key, const char* part) {
   return m.contains(key) ? m[key][part]["rmse"].get<double>() : NAN;
@@ -147,7 +138,9 @@ higs::Json localisation(const Options& o) {
   xi << rot / std::sqrt(3.0), rot / std::sqrt(3.0), -rot / std::sqrt(3.0), 0.03, 0.04, 0.0;
   const Eigen::Matrix4d start = frames.ground_truth()->T_world_sensor[0] * higs::synth::se3_exp(xi);
   higs::LocalizeConfig lc;
-  const higs::LocalizeResult r = higs::run_localization(frames, map.map, lc, "constant-velocity", start);
+  // ICP motion guesses: the synthetic walk moves ~17 cm and ~5 deg per frame,
+  // far more than constant velocity predicts from a standing start.
+  const higs::LocalizeResult r = higs::run_localization(frames, map.map, lc, "icp", start);
   std::printf("\nlocalisation on the saved map of synth:%llu (%lld frames, start 5 cm / 3 deg off)\n",
               static_cast<unsigned long long>(sc.seed), static_cast<long long>(o.frames));
   std::printf("  ATE in the map frame: %.2f cm RMSE (max %.2f cm), rotation %.2f deg RMSE; %.1f fps\n",
@@ -198,7 +191,7 @@ int main(int argc, char** argv) {
         }
       }
     }
-    const std::string kitchen = find_kitchen(o.kitchen);
+    const std::string kitchen = higs::bench::find_shared_data(o.kitchen, "7scenes-redkitchen");
     if (!kitchen.empty()) {
       const auto ds = higs::open_dataset("7scenes:" + kitchen);
       std::vector<higs::Frame> frames;

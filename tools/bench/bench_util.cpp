@@ -5,6 +5,7 @@
 #include <torch/types.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
@@ -50,6 +51,16 @@ int run_bench(CLI::App& app, const BenchOptions& options, int argc, char** argv,
     cli::configure_logging(false, false);
     return body();
   });
+}
+
+std::string find_shared_data(const std::string& option, const std::string& name) {
+  if (option == "none") return "";
+  if (option != "auto") return option;
+  const char* data = std::getenv("HIGS_DATA_DIR");
+  const std::string dir = std::string(data && *data ? data : "../shared/data") + "/" + name;
+  if (std::filesystem::exists(dir)) return dir;
+  std::printf("(%s not found at '%s': synthetic rooms only)\n", name.c_str(), dir.c_str());
+  return "";
 }
 
 void write_json(const std::string& path, const Json& j) {

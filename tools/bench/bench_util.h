@@ -43,6 +43,11 @@ int run_bench(CLI::App& app, const BenchOptions& options, int argc, char** argv,
 // Writes `j` to `path` atomically; nothing when path is empty.
 void write_json(const std::string& path, const Json& j);
 
+// A folder of the shared data sets for a benchmark option: "none" -> "",
+// "auto" -> $HIGS_DATA_DIR/<name> (else ../shared/data/<name>) when it
+// exists (else "" with a note on stdout), anything else as given.
+std::string find_shared_data(const std::string& option, const std::string& name);
+
 // Open3D's TSDF fusion of the same frames (the cross-check row of the TSDF
 // baselines). `available` is false, with `skipped` saying why, when python3
 // or its open3d module is missing.

@@ -44,6 +44,16 @@ torch::Tensor sample_or_vertices(const TriangleMesh& mesh, const MeshMetricsConf
 
 }  // namespace
 
+void ReconstructionMetrics::write_summary(Json& m) const {
+  m["chamfer_l1_m"] = finite_or_null(chamfer_l1_m);
+  m["accuracy_m"] = finite_or_null(accuracy_m);
+  m["completeness_m"] = finite_or_null(completeness_m);
+  m["precision"] = precision;
+  m["recall"] = recall;
+  m["fscore"] = fscore;
+  m["fscore_threshold_m"] = threshold_m;
+}
+
 Json ReconstructionMetrics::to_json() const {
   return Json{{"accuracy_m", finite_or_null(accuracy_m)},
               {"completeness_m", finite_or_null(completeness_m)},

@@ -28,6 +28,10 @@ struct ReconstructionMetrics {
   int64_t num_gt_evaluated = 0;  // gt points inside the completeness region
 
   Json to_json() const;  // non-finite distances become null
+  // The summary keys of mapping outputs, written flat into `m`:
+  // chamfer_l1_m, accuracy_m, completeness_m, precision, recall, fscore,
+  // fscore_threshold_m.
+  void write_summary(Json& m) const;
 };
 
 // Distance from every query to its nearest target (exact KD-tree search).

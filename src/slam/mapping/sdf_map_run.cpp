@@ -87,13 +87,7 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
     const auto observed = bank.surface_points(c.eval_observed_points, c.mapping.seed + 1);
     const ReconstructionMetrics r = evaluate_mesh_observed(out.mesh, *gt->mesh, c.metrics, observed);
     breakdown["evaluation"] = seconds_since(t0);
-    m["chamfer_l1_m"] = finite_or_null(r.chamfer_l1_m);
-    m["accuracy_m"] = finite_or_null(r.accuracy_m);
-    m["completeness_m"] = finite_or_null(r.completeness_m);
-    m["precision"] = r.precision;
-    m["recall"] = r.recall;
-    m["fscore"] = r.fscore;
-    m["fscore_threshold_m"] = r.threshold_m;
+    r.write_summary(m);
     m["eval"] = r.to_json();
   }
   const auto& grid = out.mapping.field->grid();

@@ -70,6 +70,22 @@ void ObservedGridBuilder::regrid(const GridSpec& map_spec) {
   *this = std::move(next);
 }
 
+torch::Tensor ObservedGridBuilder::visited(const torch::Tensor& points) const {
+  check_tensor(points, "points", {-1, 3});
+  torch::NoGradGuard no_grad;
+  const auto res = spec_.resolution(0);
+  const double v = spec_.levels[0].voxel_size_m;
+  const auto origin = torch::tensor({spec_.bounds_min.x(), spec_.bounds_min.y(), spec_.bounds_min.z()},
+                                    torch::kFloat64);
+  const auto cell = ((points.detach().to(torch::kFloat64) - origin) / v).floor();
+  const auto last = torch::tensor({double(res[0] - 2), double(res[1] - 2), double(res[2] - 2)}, torch::kFloat64);
+  const auto inside = (cell >= 0).all(1).logical_and((cell <= last).all(1));
+  const auto c = torch::where(inside.unsqueeze(1), cell, torch::zeros_like(cell)).to(torch::kInt64);
+  const int64_t cy = res[1] - 1, cz = res[2] - 1;
+  const auto idx = c.select(1, 0) * (cy * cz) + c.select(1, 1) * cz + c.select(1, 2);
+  return cells_.index_select(0, idx).to(torch::kBool).logical_and(inside);
+}
+
 namespace {
 // Vertex marks [X,Y,Z] float32 from visited cells: a vertex is 1 when one of
 // the (up to 8) cells that share it was visited, i.e. every visited cell has

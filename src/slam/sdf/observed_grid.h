@@ -26,6 +26,10 @@ class ObservedGridBuilder {
   // lattices do not line up.
   void regrid(const GridSpec& map_spec);
 
+  // points: [N,3] float, grid frame -> [N] bool: the point's cell held a
+  // sample (false outside the bounds). A cell lookup, no grid is built.
+  torch::Tensor visited(const torch::Tensor& points) const;
+
   // Fraction of lattice vertices marked so far.
   double fraction_observed() const;
 

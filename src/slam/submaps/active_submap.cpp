@@ -260,9 +260,19 @@ TrackingResult ActiveSubmap::track(const FrameSamples& samples, const Eigen::Mat
   for (int l = 0; l < grid_->num_levels(); ++l) was[size_t(l)] = grid_->level_frozen(l), grid_->set_level_frozen(l, true);
   const torch::Tensor T_sw = to_tensor(Eigen::Matrix4d(T_world_submap_.inverse()));
   const WorldSdf sdf = [&](const torch::Tensor& p) { return decoder_->forward(grid_->query(transform_rows(T_sw, p))); };
+  // Only samples that fall (at the guess) into cells the submap has seen:
+  // elsewhere in the box the features are still their random start, whose
+  // smooth but wrong field would pull the pose.
+  const auto at_guess = transform_rows(to_tensor(Eigen::Matrix4d(T_world_submap_.inverse() * T_hat)), samples.points_sensor);
+  const auto keep = observed_->visited(at_guess).nonzero().squeeze(1);
+  FrameSamples seen = samples;
+  if (keep.size(0) >= std::max<int64_t>(64, samples.bound.size(0) / 10)) {
+    seen = {samples.points_sensor.index_select(0, keep), samples.bound.index_select(0, keep),
+            samples.kind.index_select(0, keep)};
+  }
   TrackingResult r;
   try {
-    r = track_frame(sdf, samples, T_hat, config);
+    r = track_frame(sdf, seen, T_hat, config);
   } catch (...) {
     for (int l = 0; l < grid_->num_levels(); ++l) grid_->set_level_frozen(l, was[size_t(l)]);
     throw;

@@ -96,7 +96,9 @@ class ActiveSubmap {
   // Returns the mean cost of the steps.
   double map(int iterations);
 
-  // Tracks a frame against this submap's field with the features frozen.
+  // Tracks a frame against this submap's field with the features frozen,
+  // on the samples that fall into observed cells at the guess T_hat (all of
+  // them when fewer than a tenth or 64 do).
   TrackingResult track(const FrameSamples& samples, const Eigen::Matrix4d& T_hat,
                        const TrackingConfig& config);
 

@@ -177,13 +177,7 @@ SlamRunResult run_slam(const Dataset& ds, SdfDecoder decoder, const SlamRunConfi
     }
     const ReconstructionMetrics r = evaluate_mesh_observed(out.mesh, *gt->mesh, c.metrics, region);
     timings["evaluation_s"] = seconds_since(t0);
-    m["chamfer_l1_m"] = finite_or_null(r.chamfer_l1_m);
-    m["accuracy_m"] = finite_or_null(r.accuracy_m);
-    m["completeness_m"] = finite_or_null(r.completeness_m);
-    m["precision"] = r.precision;
-    m["recall"] = r.recall;
-    m["fscore"] = r.fscore;
-    m["fscore_threshold_m"] = r.threshold_m;
+    r.write_summary(m);
   }
   if (ref) {
     const Json est = trajectory_accuracy(out.reference, out.estimate, c.rpe);
@@ -219,6 +213,9 @@ LocalizeConfig LocalizeConfig::from_json(const Json& j, const std::string& path)
   LocalizeConfig c;
   ConfigReader r(j, path);
   r.section("tracking", c.tracking);
+  r.get("relocalise_iterations", c.relocalise_iterations);
+  r.get("relocalise_learning_rate", c.relocalise_learning_rate);
+  r.get("relocalise_radius_m", c.relocalise_radius_m);
   r.section("odometry", c.odometry);
   r.get("max_frames", c.max_frames);
   r.get("frame_stride", c.frame_stride);
@@ -230,12 +227,22 @@ LocalizeConfig LocalizeConfig::from_json(const Json& j, const std::string& path)
 }
 
 Json LocalizeConfig::to_json() const {
-  return {{"tracking", tracking.to_json()}, {"odometry", odometry.to_json()}, {"max_frames", max_frames},
+  return {{"tracking", tracking.to_json()},
+          {"relocalise_iterations", relocalise_iterations},
+          {"relocalise_learning_rate", relocalise_learning_rate},
+          {"relocalise_radius_m", relocalise_radius_m},
+          {"odometry", odometry.to_json()}, {"max_frames", max_frames},
           {"frame_stride", frame_stride},   {"seed", seed},                   {"rpe", rpe.to_json()}};
 }
 
 void LocalizeConfig::validate(const std::string& path) const {
   tracking.validate(config_key_path(path, "tracking"));
+  config_require(relocalise_iterations >= 0, config_key_path(path, "relocalise_iterations"), "must be >= 0",
+                 relocalise_iterations);
+  config_require(std::isfinite(relocalise_learning_rate) && relocalise_learning_rate > 0,
+                 config_key_path(path, "relocalise_learning_rate"), "must be > 0", relocalise_learning_rate);
+  config_require(std::isfinite(relocalise_radius_m) && relocalise_radius_m >= 0,
+                 config_key_path(path, "relocalise_radius_m"), "must be >= 0", relocalise_radius_m);
   odometry.validate(config_key_path(path, "odometry"));
   config_require(max_frames >= 0, config_key_path(path, "max_frames"), "must be >= 0 (0 = all)", max_frames);
   config_require(frame_stride > 0, config_key_path(path, "frame_stride"), "must be > 0", frame_stride);
@@ -273,7 +280,13 @@ LocalizeResult run_localization(const Dataset& ds, const SdfMap& map, const Loca
     if (k == 0 && !is_rigid(T_hat, 1e-4)) throw Error("localize: the start pose is not a finite rigid transform");
     t0 = Clock::now();
     const FrameSamples s = sample_frame(f, c.tracking.sampling, c.seed * 7919ULL + uint64_t(f.index));
-    const TrackingResult r = track_frame(sdf, s, T_hat, c.tracking);
+    TrackingConfig tc = c.tracking;
+    if (k == 0) {
+      tc.iterations = c.relocalise_iterations;
+      tc.learning_rate = c.relocalise_learning_rate;
+      tc.trust_region.radius_m = c.relocalise_radius_m;
+    }
+    const TrackingResult r = track_frame(sdf, s, T_hat, tc);
     tracking_s += seconds_since(t0);
     iterations += r.iterations;
     T = r.T_world_sensor;

@@ -59,6 +59,13 @@ SlamRunResult run_slam(const Dataset& dataset, SdfDecoder decoder, const SlamRun
 
 struct LocalizeConfig {
   TrackingConfig tracking;
+  // The first frame starts from a guess that may be far off (the initial
+  // pose); it gets a longer, wider search: this many iterations at a
+  // constant-then-decaying step relocalise_learning_rate, trust region
+  // radius relocalise_radius_m.
+  int relocalise_iterations = 300;
+  double relocalise_learning_rate = 2e-3;
+  double relocalise_radius_m = 0.3;
   OdometrySourceConfig odometry;
   int64_t max_frames = 0;
   int64_t frame_stride = 1;

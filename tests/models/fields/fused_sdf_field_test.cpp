@@ -22,24 +22,11 @@ SdfMap two_submaps(const SdfMap& a, const SdfMap& b) {
   return m;
 }
 
-// The same grid observed over x <= limit (a dense 0.1 m level of marks).
+// The grid's box observed where x <= limit (below) or x >= limit.
 HierarchicalGrid observed_up_to(const GridSpec& spec, double limit_x, bool below) {
-  GridSpec o = spec;
-  o.levels = {{0.1, 1, false}};
-  GridInitConfig zeros;
-  zeros.type = "zeros";
-  HierarchicalGrid g(o, zeros);
-  const auto r = o.resolution(0);
-  auto v = torch::zeros({o.num_vertices(0), 1});
-  auto a = v.accessor<float, 2>();
-  for (int64_t i = 0; i < r[0]; ++i)
-    for (int64_t j = 0; j < r[1]; ++j)
-      for (int64_t k = 0; k < r[2]; ++k) {
-        const double x = o.vertex_position(0, i, j, k).x();
-        if (below ? x <= limit_x + 1e-9 : x >= limit_x - 1e-9) a[(i * r[1] + j) * r[2] + k][0] = 1.0f;
-      }
-  g->set_level(0, v);
-  return g;
+  return test::observed_where(spec, [=](const Eigen::Vector3d& v) {
+    return below ? v.x() <= limit_x + 1e-9 : v.x() >= limit_x - 1e-9;
+  });
 }
 
 TEST(FusedSdfField, TwoIdenticalSubmapsEqualOne) {

@@ -69,6 +69,11 @@ TEST(GridGrowth, ObservedMarksMoveWithTheBounds) {
   EXPECT_NEAR(v[0][0].item<double>(), 1.0, 1e-6);
   EXPECT_NEAR(v[1][0].item<double>(), 0.0, 1e-6);
   EXPECT_NEAR(b.fraction_observed() * double(b.spec().num_vertices(0)), marked, 1e-6);
+  // The cell lookup agrees: the marked cell and nothing else (nor outside).
+  const auto hit = b.visited(torch::tensor({{0.52f, 0.58f, 0.51f}, {0.45f, 0.55f, 0.55f}, {5.0f, 0.5f, 0.5f}}));
+  EXPECT_TRUE(hit[0].item<bool>());
+  EXPECT_FALSE(hit[1].item<bool>());
+  EXPECT_FALSE(hit[2].item<bool>());
 }
 
 }  // namespace

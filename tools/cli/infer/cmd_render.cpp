@@ -8,13 +8,17 @@
 #include "cli/common/app.h"
 #include "core/io/image_write.h"
 #include "core/viz/mesh_render.h"
+#include "cli/common/sdf_map_input.h"
 #include "core/io/ply_io.h"
+#include "models/fields/sdf_map_mesh.h"
 
 namespace higs::cli {
 namespace {
 
 struct RenderOptions {
   std::string mesh;
+  SdfMapInput map_input;  // --map instead of --mesh: meshed first (the one mesher)
+  double map_voxel_m = 0.02;
   std::string out;
   std::string view = "oblique";
   int width = 0;
@@ -34,8 +38,18 @@ void run_render(const AppState& state, const RenderOptions& o) {
   if (o.two_sided) config.cull_back_faces = false;
   config.validate("render");
 
-  const TriangleMesh mesh = read_ply(o.mesh);
-  if (mesh.num_faces() == 0) throw Error("render: '" + o.mesh + "' has no faces");
+  if (o.mesh.empty() == o.map_input.map.empty()) throw Error("render: give exactly one of --mesh and --map");
+  TriangleMesh mesh;
+  if (!o.mesh.empty()) {
+    mesh = read_ply(o.mesh);
+  } else {
+    // A map (one or several submaps): its fused field meshed as `mesh` does.
+    MarchingCubesConfig mc;
+    mc.voxel_size_m = o.map_voxel_m;
+    mesh = extract_sdf_map_mesh(o.map_input.load(), mc);
+  }
+  const std::string what = o.mesh.empty() ? o.map_input.map : o.mesh;
+  if (mesh.num_faces() == 0) throw Error("render: '" + what + "' has no faces");
   const PinholeCamera cam = config.camera();
   Eigen::Matrix4d T_world_cam;
   if (o.view == "top") {
@@ -61,8 +75,12 @@ void run_render(const AppState& state, const RenderOptions& o) {
 
 void add_render_command(CLI::App& app, AppState& state) {
   auto o = std::make_shared<RenderOptions>();
-  CLI::App* cmd = app.add_subcommand("render", "Render a PLY mesh to a PNG picture");
-  cmd->add_option("--mesh", o->mesh, "Input mesh (PLY)")->required();
+  CLI::App* cmd = app.add_subcommand("render", "Render a PLY mesh (or a map, meshed first) to a PNG picture");
+  cmd->add_option("--mesh", o->mesh, "Input mesh (PLY)");
+  o->map_input.add_options(cmd, false);
+  cmd->add_option("--map-voxel", o->map_voxel_m, "Marching-cubes spacing for --map (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--out", o->out, "Output picture (.png or .jpg)")->required();
   cmd->add_option("--view", o->view,
                   "top | oblique | pose:\"tx ty tz qx qy qz qw\" (T_world_cam, OpenCV camera)")
