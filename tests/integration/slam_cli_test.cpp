@@ -109,6 +109,7 @@ TEST(SlamCli, BadInputEndsWithOneLine) {
     depth_txt += std::to_string(100.0 + i / 30.0) + " " + f + "\n";
   }
   std::ofstream(tum + "/depth.txt") << depth_txt;
+  std::ofstream(tum + "/rgb.txt") << "# no colour\n";
   std::ofstream(tum + "/intrinsics.json") << R"({"width": 16, "height": 12, "fx": 12.5, "fy": 12.0, "cx": 7.5, "cy": 5.5})";
   r = test::run_command(infer + "slam --dataset tum:" + tum + " --odometry gt --decoder " + decoder_path() + " --out " +
                         dir + "/o4");
