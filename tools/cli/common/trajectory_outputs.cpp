@@ -1,11 +1,9 @@
 #include "cli/common/trajectory_outputs.h"
 
-#include <Eigen/Geometry>
-#include <cmath>
 #include <filesystem>
-#include <sstream>
 
 #include "core/base/error.h"
+#include "core/viz/mesh_render.h"
 #include "core/viz/trajectory_plot.h"
 
 namespace higs::cli {
@@ -50,33 +48,11 @@ void write_trajectory_outputs(const std::string& dir, const Trajectory& estimate
 }
 
 Eigen::Matrix4d parse_pose_text(const std::string& text, const std::string& what) {
-  std::istringstream in(text);
-  std::vector<double> v;
-  std::string tok;
-  while (in >> tok) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stod(tok, &used));
-      if (used != tok.size()) throw std::invalid_argument(tok);
-    } catch (const std::exception&) {
-      throw Error(what + ": '" + tok + "' is not a number (expected \"tx ty tz qx qy qz qw\")");
-    }
+  try {
+    return parse_pose_string(text);  // the one pose-text parser (core/viz/mesh_render.h)
+  } catch (const Error& e) {
+    throw Error(what + ": " + e.what());
   }
-  if (v.size() != 7) {
-    throw Error(what + ": expected 7 numbers \"tx ty tz qx qy qz qw\", got " + std::to_string(v.size()));
-  }
-  for (double x : v) {
-    if (!std::isfinite(x)) throw Error(what + ": non-finite number in \"" + text + "\"");
-  }
-  Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
-  if (std::abs(q.norm() - 1.0) > 1e-2) {
-    throw Error(what + ": the quaternion has norm " + std::to_string(q.norm()) + ", expected 1");
-  }
-  q.normalize();
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.topLeftCorner<3, 3>() = q.toRotationMatrix();
-  T.topRightCorner<3, 1>() << v[0], v[1], v[2];
-  return T;
 }
 
 }  // namespace higs::cli

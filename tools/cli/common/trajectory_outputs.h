@@ -14,9 +14,8 @@ namespace higs::cli {
 void write_trajectory_outputs(const std::string& dir, const Trajectory& estimate, const Trajectory& odometry,
                               const Trajectory& reference, const SdfMap* map, const std::string& title);
 
-// "tx ty tz qx qy qz qw" (TUM order, Hamilton quaternion) -> T; throws
-// higs::Error naming `what` for a wrong count, non-finite numbers or a
-// quaternion far from unit length.
+// "tx ty tz qx qy qz qw" (TUM order, Hamilton quaternion, normalised) -> T,
+// as parse_pose_string reads it; errors are prefixed with `what`.
 Eigen::Matrix4d parse_pose_text(const std::string& text, const std::string& what);
 
 }  // namespace higs::cli
