@@ -37,7 +37,7 @@ higs_add_test_executable(test_core higs_core
   PLAIN
     core/base/config_test.cpp
     core/geometry/trajectory_metrics_test.cpp core/geometry/trajectory_test.cpp
-    core/viz/line_plot_test.cpp
+    core/viz/box_plot_test.cpp core/viz/line_plot_test.cpp
     core/synth/odometry_test.cpp core/synth/referring_test.cpp)
 
 higs_add_test_executable(test_models higs_models
@@ -54,7 +54,10 @@ higs_add_test_executable(test_slam higs_slam
     slam/mapping/sdf_encoder_init_test.cpp
     slam/tracking/frame_tracker_test.cpp slam/tracking/point_icp_test.cpp slam/tracking/trust_region_test.cpp
     slam/submaps/active_submap_test.cpp slam/submaps/grid_growth_test.cpp
-    slam/baselines/mlp_mapper_test.cpp slam/baselines/tsdf_fusion_test.cpp)
+    slam/alignment/submap_alignment_test.cpp slam/alignment/submap_overlap_test.cpp
+    slam/baselines/mlp_mapper_test.cpp slam/baselines/tsdf_fusion_test.cpp
+  PLAIN
+    slam/alignment/submap_icp_test.cpp)
 
 higs_add_test_executable(test_train higs_train
   SOURCES

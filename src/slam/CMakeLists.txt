@@ -1,8 +1,8 @@
 # higs_slam: the algorithms that build maps. Sub-folders: sdf (rays, samples,
 # costs, the fit loop), mapping (Algorithm 1), tracking (pose corrections,
 # frame tracking, odometry sources, PCL registration), submaps (growing
-# grids, the active submap), system (local SLAM, SLAM and localisation
-# runs), baselines (TSDF, MLP).
+# grids, the active submap), alignment (Algorithm 2 and its ICP baseline),
+# system (local SLAM, SLAM and localisation runs), baselines (TSDF, MLP).
 higs_add_library(higs_slam
   SOURCES
     sdf/observed_grid.cpp sdf/ray_bank.cpp sdf/sdf_fit.cpp sdf/sdf_loss.cpp sdf/sdf_sampling.cpp
@@ -10,8 +10,11 @@ higs_add_library(higs_slam
     mapping/sdf_encoder_init.cpp mapping/sdf_map_run.cpp
     tracking/frame_tracker.cpp tracking/odometry_source.cpp tracking/trust_region.cpp
     submaps/active_submap.cpp submaps/grid_growth.cpp
+    alignment/submap_overlap.cpp alignment/submap_alignment.cpp
     system/local_slam.cpp system/slam_run.cpp
-    baselines/mlp_mapper.cpp baselines/tsdf_fusion.cpp)
+    baselines/mlp_mapper.cpp baselines/tsdf_fusion.cpp
+  PLAIN
+    alignment/submap_icp.cpp)
 target_link_libraries(higs_slam PUBLIC higs_models PRIVATE higs_slam_icp)
 
 # PCL's registration module lives in its own small library (tracking/

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "core/base/config.h"
+#include "slam/alignment/submap_alignment.h"
 #include "slam/mapping/sdf_map_run.h"
 #include "slam/system/slam_run.h"
 #include "train/decoder/decoder_training.h"
@@ -26,6 +27,8 @@ TEST(Configs, ShippedFilesLoadAndMatchTheDefaults) {
   EXPECT_EQ(slam.to_json(), SlamRunConfig{}.to_json());
   const auto loc = LocalizeConfig::from_json(section("slam.json", "localize"), "localize");
   EXPECT_EQ(loc.to_json(), LocalizeConfig{}.to_json());
+  const auto align = SubmapAlignmentConfig::from_json(section("align.json", "align"), "align");
+  EXPECT_EQ(align.to_json(), SubmapAlignmentConfig{}.to_json());
 }
 
 }  // namespace

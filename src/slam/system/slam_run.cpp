@@ -95,7 +95,8 @@ Json trajectory_accuracy(const Trajectory& ref, const Trajectory& est, const Rpe
   return j;
 }
 
-SlamRunResult run_slam(const Dataset& ds, SdfDecoder decoder, const SlamRunConfig& c, const std::string& odometry) {
+SlamRunResult run_slam(const Dataset& ds, SdfDecoder decoder, const SlamRunConfig& c, const std::string& odometry,
+                       const SubmapAlignmentConfig* align) {
   c.validate("slam_run");
   const auto t_start = Clock::now();
   SlamRunResult out;
@@ -137,6 +138,17 @@ SlamRunResult run_slam(const Dataset& ds, SdfDecoder decoder, const SlamRunConfi
   }
   out.map = slam.finish();
   out.frames = slam.frames();
+  double align_s = 0;
+  if (align && out.map.num_submaps() > 1) {
+    const auto ta = Clock::now();
+    out.alignment = align_submaps(out.map, *align);
+    for (auto& r : out.frames) {
+      const size_t u = size_t(r.submap);
+      r.T_world_sensor = out.alignment->aligned[u] * out.alignment->initial[u].inverse() * r.T_world_sensor;
+    }
+    out.map = with_submap_poses(out.map, out.alignment->aligned);
+    align_s = seconds_since(ta);
+  }
   for (const auto& r : out.frames) {
     out.estimate.timestamps_s.push_back(r.timestamp_s);
     out.estimate.T_world_sensor.push_back(r.T_world_sensor);
@@ -151,6 +163,7 @@ SlamRunResult run_slam(const Dataset& ds, SdfDecoder decoder, const SlamRunConfi
   Json& m = out.metrics;
   Json timings = tm.to_json();
   timings["load_s"] = load_s;
+  if (out.alignment) timings["alignment_s"] = align_s;
 
   auto t0 = Clock::now();
   MarchingCubesConfig mc;
@@ -190,6 +203,7 @@ SlamRunResult run_slam(const Dataset& ds, SdfDecoder decoder, const SlamRunConfi
   m["frames"] = n;
   m["keyframes"] = tm.keyframes;
   m["submaps"] = out.map.num_submaps();
+  if (out.alignment) m["alignment"] = out.alignment->to_json();
   m["odometry"] = odometry;
   m["tracking"] = c.slam.track_frames;
   add_rates(m, out.estimate, tm.processing_s());

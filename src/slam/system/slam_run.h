@@ -18,6 +18,7 @@
 #include "core/mesh/mesh.h"
 #include "core/mesh/mesh_metrics.h"
 #include "models/fields/sdf_map_io.h"
+#include "slam/alignment/submap_alignment.h"
 #include "slam/system/local_slam.h"
 
 namespace higs {
@@ -43,6 +44,7 @@ struct SlamRunResult {
   Trajectory estimate, odometry;  // one pose per processed frame
   Trajectory reference;           // the dataset's poses of those frames (empty without)
   std::vector<SlamFrameRecord> frames;
+  std::optional<SubmapAlignmentResult> alignment;  // when run_slam aligned the submaps
   // {"frames", "keyframes", "submaps", "odometry", "tracking", "timings_s"
   //  {load, odometry, tracking, mapping, submaps, meshing, evaluation},
   //  "fps", "tracking_ms_per_frame", "mapping_ms_per_keyframe",
@@ -53,9 +55,12 @@ struct SlamRunResult {
 };
 
 // odometry: a make_odometry_source name. Throws higs::Error (one line) for
-// an odometry the dataset cannot serve or frames without depth.
+// an odometry the dataset cannot serve or frames without depth. With
+// `align`, the submaps are aligned at the end (Algorithm 2) before meshing
+// and evaluation, and every frame moves with the submap it was tracked in
+// (T' = T'_submap T_submap^-1 T).
 SlamRunResult run_slam(const Dataset& dataset, SdfDecoder decoder, const SlamRunConfig& config,
-                       const std::string& odometry);
+                       const std::string& odometry, const SubmapAlignmentConfig* align = nullptr);
 
 struct LocalizeConfig {
   TrackingConfig tracking;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <optional>
 
 #include "cli/common/app.h"
 #include "cli/common/dataset_input.h"
@@ -27,6 +28,7 @@ struct SlamOptions {
   std::string dataset, out, decoder;
   std::string odometry = "icp";
   bool no_tracking = false;
+  bool align = false;
   double slice_z_m = std::numeric_limits<double>::quiet_NaN();
 };
 
@@ -49,7 +51,7 @@ std::string cm_or_na(const Json& m, const char* a, const char* b, double scale) 
 }
 
 void run_slam_command(const AppState& state, const SlamOptions& o) {
-  const Json doc = resolve_config(state.opts, {"slam", "synth"});
+  const Json doc = resolve_config(state.opts, {"slam", "synth", "align"});
   SlamRunConfig config = SlamRunConfig::from_json(doc.value("slam", Json::object()), "slam");
   if (o.no_tracking) config.slam.track_frames = false;  // flags win over the config
   config.validate("slam");
@@ -60,7 +62,9 @@ void run_slam_command(const AppState& state, const SlamOptions& o) {
   auto ds = open_cli_dataset(o.dataset, doc, synth_config);
   spdlog::info("slam: dataset '{}' ({} frames), odometry '{}', tracking {}", o.dataset, ds->size(), o.odometry,
                config.slam.track_frames ? "on" : "off");
-  SlamRunResult r = run_slam(*ds, decoder, config, o.odometry);
+  std::optional<SubmapAlignmentConfig> align;
+  if (o.align) align = SubmapAlignmentConfig::from_json(doc.value("align", Json::object()), "align");
+  SlamRunResult r = run_slam(*ds, decoder, config, o.odometry, align ? &*align : nullptr);
 
   const std::filesystem::path out(o.out);
   r.map.info["dataset_spec"] = o.dataset;
@@ -74,6 +78,7 @@ void run_slam_command(const AppState& state, const SlamOptions& o) {
   m["dataset"] = o.dataset;
   m["decoder"] = decoder_path;
   Json effective = {{"slam", config.to_json()}, {"odometry", o.odometry}};
+  if (align) effective["align"] = align->to_json();
   if (!synth_config.is_null()) effective["synth"] = synth_config;
   m["config"] = effective;
   write_file_atomic((out / "metrics.json").string(), m.dump(2) + "\n");
@@ -83,6 +88,9 @@ void run_slam_command(const AppState& state, const SlamOptions& o) {
                " / " + std::to_string(m["submaps"].get<int64_t>()))
                   .c_str());
   std::printf("%-28s %.2f\n", "fps (processing)", m["fps"].get<double>());
+  if (r.alignment) {
+    std::printf("%-28s %.2f s, %zu pairs\n", "submap alignment", r.alignment->time_s, r.alignment->pairs.size());
+  }
   std::printf("%-28s %s\n", "ATE estimate (cm)", cm_or_na(m, "ate", "translation_m", 100).c_str());
   std::printf("%-28s %s\n", "ATE odometry (cm)", cm_or_na(m, "odometry_ate", "translation_m", 100).c_str());
   if (m.contains("chamfer_l1_m") && !m["chamfer_l1_m"].is_null()) {
@@ -105,6 +113,8 @@ void add_slam_command(CLI::App& app, AppState& state) {
       ->check(CLI::IsMember({"gt", "dataset", "icp", "constant-velocity"}))
       ->capture_default_str();
   cmd->add_flag("--no-tracking", o->no_tracking, "Keep the odometry poses and only map (odometry + mapping)");
+  cmd->add_flag("--align", o->align,
+                "Align the submaps at the end (Algorithm 2, config section \"align\") before meshing and evaluation");
   cmd->add_option("--decoder", o->decoder, "SDF decoder weights (default: weights/sdf_decoder.pt)");
   cmd->add_option("--slice-z", o->slice_z_m, "Height of sdf_slice.png in metres (default: 40 % up the map)");
   cmd->footer("Dataset specs (--dataset):\n" + dataset_spec_help() +
