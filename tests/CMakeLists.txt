@@ -66,7 +66,7 @@ higs_add_test_executable(test_train higs_train
 # End-to-end: runs the executables and checks what they write.
 higs_add_test_executable(test_integration higs_cli
   SOURCES
-    integration/configs_test.cpp integration/export_cli_test.cpp integration/map_cli_test.cpp
+    integration/align_cli_test.cpp integration/configs_test.cpp integration/export_cli_test.cpp integration/map_cli_test.cpp
     integration/render_cli_test.cpp integration/sdf_cli_test.cpp integration/slam_cli_test.cpp
     integration/synth_cli_test.cpp
   PLAIN
