@@ -17,10 +17,14 @@
 // setting, the Chamfer-L1 of the fused mesh.
 //
 // Scenes:
-//   synth:<seed>  held-out synthetic rooms, local SLAM (the synthetic
-//                 world's drifting odometry + tracking) splits each walk
-//                 into 3-5 submaps; a submap's true pose is its anchor
-//                 keyframe's estimate corrected by that keyframe's error;
+//   synth:<seed>  held-out synthetic rooms split by the SLAM run into 3-5
+//                 submaps (10 keyframes each), mapped from the exact poses
+//                 (--room-poses gt, kind "synth": the true submap poses are
+//                 exact) or by local SLAM on the drifting simulated odometry
+//                 (--room-poses slam, kind "synth-slam": a submap's true
+//                 pose is its anchor keyframe's estimate corrected by that
+//                 keyframe's error; drift inside a submap bends its content,
+//                 which no rigid alignment undoes);
 //   bunny         the ten Stanford range scans, one submap each, true poses
 //                 from bun.conf (p_world = R(q)^T p_scan + t). The scans are
 //                 mapped scaled by 20 so that the room-trained decoder and
@@ -31,6 +35,7 @@
 #include <spdlog/spdlog.h>
 
 #include <Eigen/Geometry>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -52,6 +57,7 @@
 #include "core/mesh/mesh_metrics.h"
 #include "core/viz/box_plot.h"
 #include "models/encoders/sdf_encoder.h"
+#include "models/fields/sdf_map_io.h"
 #include "models/fields/sdf_map_mesh.h"
 #include "slam/alignment/submap_alignment.h"
 #include "slam/alignment/submap_icp.h"
@@ -76,6 +82,11 @@ struct Options {
   std::string plots = "bench_align_plots";
   double mesh_voxel_m = 0.04;
   int chamfer_trials = 1;
+  bool rooms = true;
+  std::string room_poses = "gt";  // "gt": submaps mapped from exact poses; "slam": local SLAM
+  double bunny_scale = 20.0;  // the bunny is mapped in units of 1/bunny_scale m
+  std::string keep_maps;  // folder for the scenes' maps at true poses and each level's first start
+  std::vector<std::string> bunny_errors{"1:0.005", "3:0.0075", "5:0.01", "10:0.0125", "15:0.02"};
 };
 
 struct Scene {
@@ -144,10 +155,12 @@ Scene synth_scene(uint64_t seed, const Options& o) {
   const higs::SynthDataset ds(sc);
   higs::SlamRunConfig c;
   c.mesh_voxel_m = 0.05;
-  const higs::SlamRunResult r = higs::run_slam(ds, decoder_of(o), c, "dataset");
+  const bool exact = o.room_poses == "gt";
+  c.slam.track_frames = !exact;
+  const higs::SlamRunResult r = higs::run_slam(ds, decoder_of(o), c, exact ? "gt" : "dataset");
   Scene s;
   s.name = "synth:" + std::to_string(seed);
-  s.kind = "synth";
+  s.kind = exact ? "synth" : "synth-slam";
   s.map = r.map;
   // True pose of submap u: its anchor keyframe k0 was estimated at T_hat_k0
   // and really sat at T_k0, so the submap's content belongs at
@@ -187,7 +200,7 @@ Scene synth_scene(uint64_t seed, const Options& o) {
 
 // --- Stanford bunny --------------------------------------------------------
 
-constexpr double kBunnyScale = 20.0;
+constexpr double kBunnySensorHeight = 10.0;  // scaled metres
 
 Scene bunny_scene(const std::string& dir, const Options& o) {
   const std::string conf = dir + "/data/bun.conf";
@@ -196,10 +209,13 @@ Scene bunny_scene(const std::string& dir, const Options& o) {
   Scene s;
   s.name = "bunny";
   s.kind = "bunny";
-  s.metres_per_unit = 1.0 / kBunnyScale;
+  s.metres_per_unit = 1.0 / o.bunny_scale;
   s.success_m = 0.005;
   higs::SdfMapRunConfig mc;
   mc.mesh_voxel_m = 0.02;
+  // Free-space samples only over the last metres before the object.
+  mc.mapping.sampling.min_depth_m = kBunnySensorHeight - 1.0;
+  mc.mapping.sampling.max_depth_m = kBunnySensorHeight + 10.0;
   const auto encoders = higs::load_sdf_encoders(higs::cli::sdf_encoder_dir_or_shipped("", 2), 2);
   const higs::SdfDecoder decoder = decoder_of(o);
   std::string line;
@@ -214,13 +230,16 @@ Scene bunny_scene(const std::string& dir, const Options& o) {
     const Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);
     Pose T = Pose::Identity();
     T.topLeftCorner<3, 3>() = quat.normalized().toRotationMatrix().transpose();
-    T.topRightCorner<3, 1>() = kBunnyScale * Eigen::Vector3d(t[0], t[1], t[2]);
-    const auto points = higs::read_ply(dir + "/data/" + file).vertices * kBunnyScale;
-    // The scanner looked along -z of the scan frame: rays from a virtual
-    // sensor 1.5 (scaled) m above the scan's top.
+    T.topRightCorner<3, 1>() = o.bunny_scale * Eigen::Vector3d(t[0], t[1], t[2]);
+    const auto points = higs::read_ply(dir + "/data/" + file).vertices * o.bunny_scale;
+    // The scanner (a Cyberware line scanner, near-parallel rays) looked
+    // along -z of the scan frame (97 % of the surface normals there point to
+    // +z): rays from a virtual sensor kBunnySensorHeight above the scan's
+    // top, far enough that no ray grazes through the object (from 1.5 m the
+    // rays at the rim were 45 deg oblique and carved through the bunny).
     const auto c = points.mean(0);
     const Eigen::Vector3d origin(c[0].item<double>(), c[1].item<double>(),
-                                 points.select(1, 2).max().item<double>() + 1.5);
+                                 points.select(1, 2).max().item<double>() + kBunnySensorHeight);
     higs::Frame f;
     f.sensor = higs::SensorKind::kLidar;
     f.source = file;
@@ -238,7 +257,7 @@ Scene bunny_scene(const std::string& dir, const Options& o) {
   }
   if (s.map.num_submaps() < 2) throw higs::Error("bench_align: fewer than two scans in '" + conf + "'");
   higs::TriangleMesh gt = higs::read_ply(dir + "/reconstruction/bun_zipper.ply");
-  gt.vertices = gt.vertices * kBunnyScale;
+  gt.vertices = gt.vertices * o.bunny_scale;
   s.gt_mesh = gt;
   s.region = higs::subsample_rows(torch::cat(world_points), 200000, 1);
   add_clouds(s);
@@ -265,6 +284,11 @@ Scene kitchen_scene(const std::string& dir, const Options& o) {
 }
 
 // --- alignment runs -----------------------------------------------------------
+
+std::string file_stem(std::string name) {
+  for (char& ch : name) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+  return name;
+}
 
 double trust_radius(const ErrorLevel& e, const Scene& s) {
   // ||(1 unit * omega, v)|| of the initial error, with a quarter to spare.
@@ -357,6 +381,11 @@ void run_scene(const Scene& s, const std::vector<ErrorLevel>& levels, const Opti
         init[size_t(u)] = s.truth[size_t(u)] * D;
       }
       const higs::SdfMap start = higs::with_submap_poses(s.map, init);
+      if (!o.keep_maps.empty() && trial == 0) {
+        const std::string stem = o.keep_maps + "/" + file_stem(s.name);
+        if (li == 0) higs::save_sdf_map(stem + "_true.higs", s.map);
+        higs::save_sdf_map(stem + "_start_" + std::to_string(li) + ".higs", start);
+      }
       for (const auto& method : kMethods) {
         const RunResult r = run_method(method, s, start, init, radius);
         Cell& cell = cells[s.kind][li][method];
@@ -470,6 +499,18 @@ int main(int argc, char** argv) {
   app.add_option("--frames", o.frames, "frames per synthetic room")->capture_default_str();
   app.add_option("--trials", o.trials, "random perturbations per initial error")->capture_default_str();
   app.add_option("--errors", o.errors, "initial errors DEG:M (rooms, 7-Scenes)")->capture_default_str();
+  app.add_option("--bunny-errors", o.bunny_errors, "initial errors DEG:M of the bunny (its metres)")
+      ->capture_default_str();
+  app.add_option("--keep-maps", o.keep_maps,
+                 "folder for each scene's map at its true poses and the first perturbed map per error level");
+  app.add_option("--bunny-scale", o.bunny_scale,
+                 "map the bunny scaled by this (0.5 m / 0.1 m voxels are 0.5 / scale m on the real bunny)")
+      ->capture_default_str();
+  app.add_option("--room-poses", o.room_poses,
+                 "rooms' submaps mapped from the exact poses (gt) or by local SLAM on the drifting odometry (slam)")
+      ->check(CLI::IsMember({"gt", "slam"}))
+      ->capture_default_str();
+  app.add_flag("!--no-rooms", o.rooms, "skip the synthetic rooms");
   app.add_option("--bunny", o.bunny, "stanford-bunny folder, 'auto' (HIGS_DATA_DIR) or 'none'")->capture_default_str();
   app.add_option("--kitchen", o.kitchen, "7-Scenes redkitchen folder, 'auto' or 'none'")->capture_default_str();
   app.add_option("--decoder", o.decoder, "SDF decoder weights (default: the shipped one)");
@@ -484,9 +525,10 @@ int main(int argc, char** argv) {
   return higs::bench::run_bench(app, o.bench, argc, argv, [&] {
     if (!overrides.empty()) g_overrides = Json::parse(overrides);
     std::filesystem::create_directories(o.plots);
+    if (!o.keep_maps.empty()) std::filesystem::create_directories(o.keep_maps);
     const std::vector<ErrorLevel> levels = parse_errors(o.errors, 1.0);
-    // Bunny errors: the paper-scale rotations with object-scale translations.
-    const std::vector<ErrorLevel> bunny_levels = parse_errors({"1:0.005", "3:0.0075", "5:0.01", "10:0.0125", "15:0.02"}, 1.0);
+    // Bunny errors (default): the paper's rotations with object-scale translations.
+    const std::vector<ErrorLevel> bunny_levels = parse_errors(o.bunny_errors, 1.0);
     std::map<std::string, std::map<size_t, std::map<std::string, Cell>>> cells;
     Json out = {{"scenes", Json::array()}, {"tables", Json::object()}, {"trials", o.trials},
                 {"methods", kMethods}, {"seeds", o.seeds}, {"frames", o.frames}};
@@ -494,7 +536,7 @@ int main(int argc, char** argv) {
     for (const auto& m : kMethods) {
       if (m != "icp") out["configs"][m] = method_config(m, 0.0).to_json();
     }
-    for (uint64_t seed : o.seeds) run_scene(synth_scene(seed, o), levels, o, cells, out);
+    if (o.rooms) for (uint64_t seed : o.seeds) run_scene(synth_scene(seed, o), levels, o, cells, out);
     const std::string bunny = higs::bench::find_shared_data(o.bunny, "stanford-bunny");
     if (!bunny.empty()) run_scene(bunny_scene(bunny, o), bunny_levels, o, cells, out);
     const std::string kitchen = higs::bench::find_shared_data(o.kitchen, "7scenes-redkitchen");

@@ -94,6 +94,8 @@ AlignmentStageRecord SubmapAlignment::run_stage(const AlignmentStage& stage, int
     const auto trust = trust_region_cost(eps_, c_.trust_region);
     rec.cost.push_back(data.item<double>());
     rec.trust_cost.push_back(trust.item<double>());
+    static_cast<torch::optim::AdamOptions&>(adam.param_groups().front().options())
+        .lr(lr * std::pow(c_.final_lr_factor, double(it) / std::max(1, iterations - 1)));
     // Only eps needs a gradient: grad() leaves the decoder's parameters alone.
     eps_.mutable_grad() = torch::autograd::grad({data + trust}, {eps_})[0];
     adam.step();
@@ -150,6 +152,7 @@ SubmapAlignmentConfig SubmapAlignmentConfig::from_json(const Json& j, const std:
   r.get("final_iterations", c.final_iterations);
   r.get("final_learning_rate", c.final_learning_rate);
   r.get("feature_distance", c.feature_distance);
+  r.get("final_lr_factor", c.final_lr_factor);
   r.section("trust_region", c.trust_region);
   r.get("overlap_margin_m", c.overlap_margin_m);
   r.get("sdf_band_m", c.sdf_band_m);
@@ -168,6 +171,7 @@ Json SubmapAlignmentConfig::to_json() const {
           {"final_iterations", final_iterations},
           {"final_learning_rate", final_learning_rate},
           {"feature_distance", feature_distance},
+          {"final_lr_factor", final_lr_factor},
           {"trust_region", trust_region.to_json()},
           {"overlap_margin_m", overlap_margin_m},
           {"sdf_band_m", sdf_band_m},
@@ -198,6 +202,8 @@ void SubmapAlignmentConfig::validate(const std::string& path) const {
                  config_key_path(path, "final_learning_rate"), "must be > 0", final_learning_rate);
   config_require(feature_distance == "l2" || feature_distance == "cosine",
                  config_key_path(path, "feature_distance"), "must be \"l2\" or \"cosine\"", feature_distance);
+  config_require(std::isfinite(final_lr_factor) && final_lr_factor > 0 && final_lr_factor <= 1,
+                 config_key_path(path, "final_lr_factor"), "must be in (0, 1]", final_lr_factor);
   trust_region.validate(config_key_path(path, "trust_region"));
   config_require(std::isfinite(overlap_margin_m) && overlap_margin_m >= 0,
                  config_key_path(path, "overlap_margin_m"), "must be >= 0", overlap_margin_m);

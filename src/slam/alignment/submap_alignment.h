@@ -47,13 +47,17 @@ struct SubmapAlignmentConfig {
   int final_iterations = 10;        // k_s
   double final_learning_rate = 2e-3;
   std::string feature_distance = "l2";  // "l2" (SDF grids) or "cosine" (vision-language grids)
+  // Within every stage the step decays exponentially to its learning rate
+  // times this at the last iteration (Adam's steps keep their size whatever
+  // the gradient, so a constant step ends jittering by about the step).
+  double final_lr_factor = 1.0;
   // Trust region around the initial poses; the radius should match the
   // expected initial error in the ||(L omega, v)|| metric (5 deg / 0.2 m
   // at L = 1 m is 0.22).
   TrustRegionConfig trust_region{10.0, 0.25, 1.0};
   double overlap_margin_m = 0.0;  // shrink the target box by this when choosing points
   double sdf_band_m = 0.25;       // J^{uv}: finest-level vertices of u with |h^u| < band
-  int64_t max_points_per_pair = 20000;  // per pair and stage, a seeded subset (0 = all)
+  int64_t max_points_per_pair = 5000;  // per pair and stage, a seeded subset (0 = all)
   uint64_t seed = 0;
 
   static SubmapAlignmentConfig from_json(const Json& j, const std::string& path);

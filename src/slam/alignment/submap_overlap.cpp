@@ -114,11 +114,13 @@ torch::Tensor submap_surface_points(const SdfSubmap& submap, int64_t max_points,
   const auto h = field.decoder()->forward(field.grid()->query(p));
   const auto grad = torch::autograd::grad({h.sum()}, {p})[0].detach();
   const auto hd = h.detach();
-  const auto keep = hd.abs() < half_voxel;
-  // Newton step onto the zero level set along the gradient.
+  // Newton step onto the zero level set along the gradient, kept only where
+  // it is at most half a voxel: where the field is nearly flat, h / |grad h|
+  // sends the point metres away (seen as PCL voxel-grid overflows in ICP).
+  const auto gnorm = grad.norm(2, 1);
+  const auto keep = (hd.abs() < half_voxel) & (hd.abs() <= half_voxel * gnorm) & (gnorm > 0);
   const auto g = grad.index({keep});
-  auto s = p.detach().index({keep}) -
-           g * (hd.index({keep}) / g.square().sum(1).clamp_min(1e-12)).unsqueeze(1);
+  auto s = p.detach().index({keep}) - g * (hd.index({keep}) / g.square().sum(1)).unsqueeze(1);
   return subsample_rows(s, max_points, seed).to(torch::kFloat64);
 }
 

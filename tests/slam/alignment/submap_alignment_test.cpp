@@ -170,6 +170,12 @@ TEST(SubmapAlignment, ConfigRejectsBadValuesNamingTheKey) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("align.final_stage"), std::string::npos) << e.what();
   }
+  try {
+    SubmapAlignmentConfig::from_json({{"final_lr_factor", 0.0}}, "align");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("align.final_lr_factor"), std::string::npos) << e.what();
+  }
   const SubmapAlignmentConfig d;
   EXPECT_EQ(d.total_iterations(), 100);  // k_f1 + k_f2 + k_s of the paper's experiment
   const auto back = SubmapAlignmentConfig::from_json(d.to_json(), "align");

@@ -63,5 +63,25 @@ TEST(SubmapOverlap, SurfacePointsLieOnTheZeroLevelSet) {
   EXPECT_EQ(submap_surface_points(map.submaps[0], 50, 1).size(0), 50);
 }
 
+TEST(SubmapOverlap, SurfacePointsStayNearTheirVerticesWhereTheFieldIsFlat) {
+  // h = 1e-4 * sphere_sdf + 0.01: |h| < half a voxel everywhere, so every
+  // observed vertex used to qualify, but its zero set lies 100 m away and a
+  // Newton step h / |grad h| threw the points there. They must be dropped.
+  const test::Sphere sphere;
+  SdfMap map = test::sphere_map(sphere);
+  SdfDecoder flat(SdfDecoderConfig{});
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& q : flat->parameters()) q.zero_();
+    flat->layers()[0]->weight[0][4] = 1e-4;  // fine level, feature 0 = the sphere's SDF
+    flat->layers()[0]->bias[0] = 1.0;
+    flat->layers()[1]->weight[0][0] = 1.0;
+    flat->layers()[1]->bias[0] = -0.99;
+  }
+  const auto& f = map.submaps[0].field;
+  map.submaps[0].field = SdfField(f->grid(), flat, f->T_world_submap());
+  EXPECT_EQ(submap_surface_points(map.submaps[0], 0, 0).size(0), 0);
+}
+
 }  // namespace
 }  // namespace higs

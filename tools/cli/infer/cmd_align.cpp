@@ -120,8 +120,8 @@ void add_align_command(CLI::App& app, AppState& state) {
       ->check(CLI::NonNegativeNumber);
   cmd->footer(
       "Submap 0 stays fixed. Config section \"align\" (configs/align.json): levels, level_iterations,\n"
-      "level_learning_rates, final_stage, final_iterations, final_learning_rate, feature_distance,\n"
-      "trust_region, overlap_margin_m, sdf_band_m, max_points_per_pair, seed; flags win.\n"
+      "level_learning_rates, final_stage, final_iterations, final_learning_rate, final_lr_factor,\n"
+      "feature_distance, trust_region, overlap_margin_m, sdf_band_m, max_points_per_pair, seed; flags win.\n"
       "`higs_infer mesh --map OUT` meshes the fused, aligned map.");
   cmd->callback([&state, o] { state.action = [&state, o] { run_align(state, *o); }; });
 }
