@@ -94,8 +94,7 @@ AlignmentStageRecord SubmapAlignment::run_stage(const AlignmentStage& stage, int
     const auto trust = trust_region_cost(eps_, c_.trust_region);
     rec.cost.push_back(data.item<double>());
     rec.trust_cost.push_back(trust.item<double>());
-    static_cast<torch::optim::AdamOptions&>(adam.param_groups().front().options())
-        .lr(lr * std::pow(c_.final_lr_factor, double(it) / std::max(1, iterations - 1)));
+    set_decayed_adam_step(adam, lr, c_.final_lr_factor, it, iterations);
     // Only eps needs a gradient: grad() leaves the decoder's parameters alone.
     eps_.mutable_grad() = torch::autograd::grad({data + trust}, {eps_})[0];
     adam.step();

@@ -48,8 +48,7 @@ struct SubmapAlignmentConfig {
   double final_learning_rate = 2e-3;
   std::string feature_distance = "l2";  // "l2" (SDF grids) or "cosine" (vision-language grids)
   // Within every stage the step decays exponentially to its learning rate
-  // times this at the last iteration (Adam's steps keep their size whatever
-  // the gradient, so a constant step ends jittering by about the step).
+  // times this at the last iteration (set_decayed_adam_step).
   double final_lr_factor = 1.0;
   // Trust region around the initial poses; the radius should match the
   // expected initial error in the ||(L omega, v)|| metric (5 deg / 0.2 m

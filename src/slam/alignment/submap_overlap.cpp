@@ -119,8 +119,8 @@ torch::Tensor submap_surface_points(const SdfSubmap& submap, int64_t max_points,
   // sends the point metres away (seen as PCL voxel-grid overflows in ICP).
   const auto gnorm = grad.norm(2, 1);
   const auto keep = (hd.abs() < half_voxel) & (hd.abs() <= half_voxel * gnorm) & (gnorm > 0);
-  const auto g = grad.index({keep});
-  auto s = p.detach().index({keep}) - g * (hd.index({keep}) / g.square().sum(1)).unsqueeze(1);
+  auto s = p.detach().index({keep}) -
+           grad.index({keep}) * (hd.index({keep}) / gnorm.index({keep}).square()).unsqueeze(1);
   return subsample_rows(s, max_points, seed).to(torch::kFloat64);
 }
 

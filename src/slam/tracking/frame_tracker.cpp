@@ -87,8 +87,7 @@ TrackingResult track_frame(const WorldSdf& sdf, const FrameSamples& samples, con
     return sdf_loss(sdf(torch::addmm(t, p, R.t())), samples.bound, c.loss).total;
   };
   for (int it = 0; it < c.iterations; ++it) {
-    const double lr = c.learning_rate * std::pow(c.final_lr_factor, double(it) / std::max(1, c.iterations - 1));
-    static_cast<torch::optim::AdamOptions&>(opt.param_groups()[0].options()).lr(lr);
+    set_decayed_adam_step(opt, c.learning_rate, c.final_lr_factor, it, c.iterations);
     opt.zero_grad();
     const auto cost = sdf_cost(corrected_pose(T_hat_t, eps));
     if (it == 0) out.initial_cost = cost.item<double>();

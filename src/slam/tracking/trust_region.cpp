@@ -1,5 +1,8 @@
 #include "slam/tracking/trust_region.h"
 
+#include <torch/optim/adam.h>
+
+#include <algorithm>
 #include <cmath>
 
 #include "core/base/tensor_check.h"
@@ -46,6 +49,12 @@ torch::Tensor trust_region_cost(const torch::Tensor& eps, const TrustRegionConfi
 torch::Tensor corrected_pose(const torch::Tensor& T_hat, const torch::Tensor& eps) {
   check_tensor(eps, "eps", {-1, 6});
   return se3_compose(T_hat.to(eps.dtype()), se3_exp(eps));
+}
+
+void set_decayed_adam_step(torch::optim::Adam& adam, double learning_rate, double final_factor, int it,
+                           int iterations) {
+  const double lr = learning_rate * std::pow(final_factor, double(it) / std::max(1, iterations - 1));
+  for (auto& group : adam.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
 }
 
 }  // namespace higs

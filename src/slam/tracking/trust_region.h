@@ -15,6 +15,10 @@
 
 #include "core/base/config.h"
 
+namespace torch::optim {
+class Adam;
+}
+
 namespace higs {
 
 struct TrustRegionConfig {
@@ -35,5 +39,12 @@ torch::Tensor trust_region_cost(const torch::Tensor& eps, const TrustRegionConfi
 
 // T_hat: [B,4,4] (or [4,4]), eps: [B,6] -> T_hat * Exp(eps): [B,4,4].
 torch::Tensor corrected_pose(const torch::Tensor& T_hat, const torch::Tensor& eps);
+
+// Sets the step of iteration `it` of `iterations` on every group of `adam`:
+// learning_rate decaying exponentially to learning_rate * final_factor at
+// the last iteration. Adam's steps keep their size whatever the gradient, so
+// a pose optimised with a constant step ends jittering by about the step.
+void set_decayed_adam_step(torch::optim::Adam& adam, double learning_rate, double final_factor, int it,
+                           int iterations);
 
 }  // namespace higs
