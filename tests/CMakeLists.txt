@@ -43,13 +43,15 @@ higs_add_test_executable(test_core higs_core
 higs_add_test_executable(test_models higs_models
   SOURCES
     models/baselines/isdf_mlp_test.cpp
-    models/encoders/sdf_encoder_test.cpp
+    models/encoders/sdf_encoder_test.cpp models/encoders/fpt_block_test.cpp models/encoders/vl_encoder_test.cpp
+    models/grounding/free_grounding_test.cpp
     models/export/torchscript_export_test.cpp
-    models/fields/fused_sdf_field_test.cpp)
+    models/fields/fused_sdf_field_test.cpp models/fields/vl_field_test.cpp)
 
 higs_add_test_executable(test_slam higs_slam
   SOURCES
     slam/sdf/sdf_fit_test.cpp slam/sdf/sdf_loss_test.cpp slam/sdf/sdf_sampling_test.cpp
+    slam/semantics/feature_lifting_test.cpp slam/semantics/joint_mapping_test.cpp
     slam/mapping/grid_builder_test.cpp slam/mapping/local_mapper_test.cpp
     slam/mapping/sdf_encoder_init_test.cpp
     slam/tracking/frame_tracker_test.cpp slam/tracking/point_icp_test.cpp slam/tracking/trust_region_test.cpp

@@ -22,7 +22,7 @@ higs_add_library(higs_core
     geometry/trajectory.cpp geometry/trajectory_metrics.cpp
     grid/grid_spec.cpp
     mesh/marching_cubes_table.cpp
-    io/image_write.cpp viz/box_plot.cpp viz/line_plot.cpp viz/trajectory_plot.cpp
+    io/image_write.cpp viz/box_plot.cpp viz/grounding_plot.cpp viz/line_plot.cpp viz/trajectory_plot.cpp
     synth/geometry.cpp synth/objects.cpp synth/odometry.cpp synth/outdoor.cpp synth/outdoor_config.cpp
     synth/referring.cpp synth/referring_generate.cpp synth/referring_io.cpp synth/scene.cpp
     synth/scene_config.cpp synth/trajectory_config.cpp)

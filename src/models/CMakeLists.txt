@@ -1,11 +1,14 @@
 # higs_models: the learned parts. Sub-folders: io (weight files), decoders,
-# encoders, fields (grid + decoder = a queryable map), baselines, export.
+# encoders, fields (grid + decoder = a queryable map), grounding (text ->
+# boxes), baselines, export.
 higs_add_library(higs_models
   SOURCES
     io/module_file.cpp
-    decoders/sdf_decoder.cpp
-    encoders/sdf_encoder.cpp
+    decoders/sdf_decoder.cpp decoders/vl_decoder.cpp
+    encoders/sdf_encoder.cpp encoders/fpt_block.cpp encoders/vl_encoder.cpp
     fields/fused_sdf_field.cpp fields/sdf_field.cpp fields/sdf_map_io.cpp fields/sdf_map_mesh.cpp
+    fields/vl_field.cpp
+    grounding/free_grounding.cpp
     baselines/isdf_mlp.cpp
     export/torchscript_export.cpp)
 target_link_libraries(higs_models PUBLIC higs_core)

@@ -1,11 +1,12 @@
 # higs_slam: the algorithms that build maps. Sub-folders: sdf (rays, samples,
-# costs, the fit loop), mapping (Algorithm 1), tracking (pose corrections,
+# costs, the fit loop), semantics (feature lifting, the VL cost and grid), mapping (Algorithm 1), tracking (pose corrections,
 # frame tracking, odometry sources, PCL registration), submaps (growing
 # grids, the active submap), alignment (Algorithm 2 and its ICP baseline),
 # system (local SLAM, SLAM and localisation runs), baselines (TSDF, MLP).
 higs_add_library(higs_slam
   SOURCES
     sdf/observed_grid.cpp sdf/ray_bank.cpp sdf/sdf_fit.cpp sdf/sdf_loss.cpp sdf/sdf_sampling.cpp
+    semantics/feature_bank.cpp semantics/feature_lifting.cpp semantics/vl_loss.cpp semantics/vl_mapping.cpp
     mapping/grid_builder.cpp mapping/local_mapper.cpp
     mapping/sdf_encoder_init.cpp mapping/sdf_map_run.cpp
     tracking/frame_tracker.cpp tracking/odometry_source.cpp tracking/trust_region.cpp

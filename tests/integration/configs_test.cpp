@@ -7,6 +7,7 @@
 #include "slam/mapping/sdf_map_run.h"
 #include "slam/system/slam_run.h"
 #include "train/decoder/decoder_training.h"
+#include "train/decoder/vl_decoder_training.h"
 #include "train/encoder/encoder_training.h"
 
 namespace higs {
@@ -21,6 +22,9 @@ TEST(Configs, ShippedFilesLoadAndMatchTheDefaults) {
   EXPECT_EQ(map.to_json(), SdfMapRunConfig{}.to_json());
   const auto dec = DecoderTrainingConfig::from_json(section("train_decoder.json", "train_decoder"), "train_decoder");
   EXPECT_EQ(dec.seeds().front(), 1000u);
+  const auto vld = VlDecoderTrainingConfig::from_json(section("train_vl_decoder.json", "train_vl_decoder"),
+                                                      "train_vl_decoder");
+  EXPECT_EQ(vld.to_json(), VlDecoderTrainingConfig{}.to_json());
   const auto enc = EncoderTrainingConfig::from_json(section("train_encoder.json", "train_encoder"), "train_encoder");
   EXPECT_EQ(enc.to_json(), EncoderTrainingConfig{}.to_json());
   const auto slam = SlamRunConfig::from_json(section("slam.json", "slam"), "slam");

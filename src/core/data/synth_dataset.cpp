@@ -79,6 +79,7 @@ Frame SynthDataset::frame(int64_t i, torch::Tensor* scene_ids, std::vector<int>*
     synth::FrameSemantics sem = synth::frame_semantics(*table_, scene_, f.instance, i, f.source);
     f.instance = sem.instance;
     f.instance_features = sem.instance_features;
+    f.instance_ids = sem.row_ids;
     if (row_ids) *row_ids = sem.row_ids;
   }
   return f;

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include "core/sensor/camera.h"
 
@@ -31,6 +32,10 @@ struct Frame {
   torch::Tensor instance;
   torch::Tensor instance_features;
   torch::Tensor features;
+  // Optional: the dataset's instance id of each row of instance_features
+  // (synthetic world: scene ids, objects >= 0, background < 0), for
+  // per-category evaluation; empty when unknown.
+  std::vector<int> instance_ids;
 
   // LiDAR: points [N,3] float32 in the sensor frame.
   torch::Tensor points;

@@ -43,6 +43,19 @@ int64_t SdfMap::grid_bytes() const {
   return b;
 }
 
+int64_t SdfMap::vl_grid_bytes() const {
+  int64_t b = 0;
+  for (const auto& s : submaps) b += s.vl ? s.vl->total_memory_bytes() : 0;
+  return b;
+}
+
+bool SdfMap::has_vl() const {
+  for (const auto& s : submaps) {
+    if (s.vl) return true;
+  }
+  return false;
+}
+
 void save_sdf_map(const std::string& path, const SdfMap& map) {
   if (map.submaps.empty()) throw Error("save_sdf_map: no SDF field to save to '" + path + "'");
   HigsMap out;
@@ -53,10 +66,17 @@ void save_sdf_map(const std::string& path, const SdfMap& map) {
     s.T_world_submap = field->T_world_submap();
     s.grids.emplace("sdf", field->grid());
     if (sm.observed) s.grids.emplace("observed", sm.observed);
+    if (sm.vl) s.grids.emplace("vl", sm.vl);
     out.submaps.push_back(std::move(s));
   }
   SdfField first = map.submaps[0].field;
   out.decoders.push_back({"sdf", module_content_hash(*first->decoder())});
+  if (map.has_vl()) {
+    if (map.vl_decoder_hash.empty()) {
+      throw Error("save_sdf_map: '" + path + "' has VL grids but no VL decoder hash");
+    }
+    out.decoders.push_back({"vl", map.vl_decoder_hash});
+  }
   out.info = map.info;
   save_map(path, out);
 }
@@ -85,10 +105,33 @@ SdfMap load_sdf_map(const std::string& path, SdfDecoder decoder, bool allow_othe
       }
       s.observed = obs->second;
     }
+    auto vl = grids.find("vl");
+    if (vl != grids.end()) s.vl = vl->second;
     out.submaps.push_back(std::move(s));
+  }
+  for (const auto& d : m.decoders) {
+    if (d.name == "vl") out.vl_decoder_hash = d.content_hash;
+  }
+  if (out.has_vl() && out.vl_decoder_hash.empty()) {
+    throw Error(where + " has VL grids but no \"vl\" decoder record");
   }
   out.info = m.info;
   return out;
+}
+
+VlField sdf_map_vl_field(const SdfMap& map, VlDecoder decoder, const std::string& map_path,
+                         size_t submap, bool allow_other_decoder) {
+  const std::string where = "map file '" + map_path + "'";
+  if (submap >= map.submaps.size() || !map.submaps[submap].vl) {
+    throw Error(where + " has no vision-language grid (\"vl\") in submap " + std::to_string(submap) +
+                "; map a dataset with features without --semantics off");
+  }
+  if (!allow_other_decoder && module_content_hash(*decoder) != map.vl_decoder_hash) {
+    throw Error(where + " was mapped with VL decoder " + map.vl_decoder_hash + ", not with the given one (" +
+                module_content_hash(*decoder) + ")");
+  }
+  const SdfField& f = map.submaps[submap].field;
+  return VlField(map.submaps[submap].vl, decoder, f->T_world_submap());
 }
 
 torch::Tensor observed_mask(const SdfMap& map, const torch::Tensor& points_world) {

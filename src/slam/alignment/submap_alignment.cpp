@@ -306,9 +306,11 @@ SdfMap with_submap_poses(const SdfMap& map, const std::vector<Eigen::Matrix4d>& 
   }
   SdfMap out;
   out.info = map.info;
+  out.vl_decoder_hash = map.vl_decoder_hash;  // VL grids move with their submaps
   for (size_t s = 0; s < map.submaps.size(); ++s) {
     const auto& f = map.submaps[s].field;
-    out.submaps.push_back({SdfField(f->grid(), f->decoder(), T_world_submap[s]), map.submaps[s].observed});
+    out.submaps.push_back({SdfField(f->grid(), f->decoder(), T_world_submap[s]), map.submaps[s].observed,
+                           map.submaps[s].vl});
   }
   return out;
 }

@@ -10,6 +10,7 @@
 #include "core/base/clock.h"
 #include "slam/sdf/observed_grid.h"
 #include "slam/mapping/sdf_encoder_init.h"
+#include "slam/semantics/vl_loss.h"
 
 namespace higs {
 
@@ -24,6 +25,7 @@ LocalMappingConfig LocalMappingConfig::from_json(const Json& j, const std::strin
   r.get("decoder_learning_rate", c.decoder_learning_rate);
   r.section("grid", c.grid);
   r.section("init", c.init);
+  r.section("vl", c.vl);
   r.finish();
   c.validate(path);
   return c;
@@ -36,7 +38,8 @@ Json LocalMappingConfig::to_json() const {
             {"initialisation", initialisation},
             {"decoder_learning_rate", decoder_learning_rate},
             {"grid", grid.to_json()},
-            {"init", init.to_json()}};
+            {"init", init.to_json()},
+            {"vl", vl.to_json()}};
   write(j);
   return j;
 }
@@ -56,6 +59,7 @@ void LocalMappingConfig::validate(const std::string& path) const {
                  p + "decoder_learning_rate", "must be > 0", decoder_learning_rate);
   grid.validate(p + "grid");
   init.validate(p + "init");
+  vl.validate(p + "vl");
 }
 
 SdfLossTerms sdf_samples_loss(const HierarchicalGrid& grid, SdfDecoder& decoder,
@@ -79,7 +83,8 @@ SdfSamples encoder_samples(const RayBank& bank, const SdfFitSchedule& c, at::Gen
 }
 
 LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const LocalMappingConfig& c,
-                             std::vector<SdfEncoder> encoders, const MappingEpochCallback& on_epoch) {
+                             std::vector<SdfEncoder> encoders, const MappingEpochCallback& on_epoch,
+                             const VlMappingInput& vl) {
   c.validate("mapping");
   const auto t_start = Clock::now();
   LocalMappingResult out;
@@ -119,6 +124,32 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
     groups.emplace_back(decoder->parameters(),
                         std::make_unique<torch::optim::AdamOptions>(c.decoder_learning_rate));
   }
+  // Joint VL mapping (Sec. 3.1): the sparse VL grid over the same bounds,
+  // allocated around the lifted points, in the same optimiser.
+  const bool map_vl = vl.features != nullptr && vl.features->num_points() > 0;
+  VlDecoder vl_decoder = vl.decoder;
+  if (map_vl) {
+    if (!vl_decoder) throw Error("map_local: joint VL mapping needs a VL decoder");
+    out.vl_grid = build_vl_grid(vl_grid_spec(spec, c.vl), vl.features->points(), c.vl);
+    if (vl_decoder->config().input_dim != out.vl_grid->spec().total_feature_dim() ||
+        vl_decoder->config().output_dim != vl.features->feature_dim()) {
+      throw Error("map_local: the VL decoder maps " + std::to_string(vl_decoder->config().input_dim) + " -> " +
+                  std::to_string(vl_decoder->config().output_dim) + " features but the VL grid gives " +
+                  std::to_string(out.vl_grid->spec().total_feature_dim()) + " and the frames carry " +
+                  std::to_string(vl.features->feature_dim()));
+    }
+    if (train_decoder) {
+      vl_decoder = VlDecoder(vl_decoder->config());
+      vl_decoder->train();
+      groups.emplace_back(vl_decoder->parameters(),
+                          std::make_unique<torch::optim::AdamOptions>(c.decoder_learning_rate));
+    } else {
+      vl_decoder->eval();
+      for (auto& p : vl_decoder->parameters()) p.set_requires_grad(false);
+    }
+    groups.emplace_back(out.vl_grid->parameters(), std::make_unique<torch::optim::AdamOptions>(c.vl.learning_rate));
+    out.vl_decoder = vl_decoder;
+  }
   torch::optim::Adam opt(std::move(groups), torch::optim::AdamOptions(c.learning_rate));
   out.timings.setup_s = seconds_since(t0);
 
@@ -148,11 +179,22 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
       for (int l = 0; l < spec.num_levels(); ++l) grid->set_level_enabled(l, was[l]);
     };
   }
+  if (map_vl) {
+    // L = L_sdf + weight * L_vl over lifted points of the step's frames.
+    hooks.extra_cost = [&](const torch::Tensor& ids, at::Generator& gen) {
+      const VlSamples s = vl.features->sample(ids, c.vl.points_per_frame, gen);
+      return c.vl.weight * cosine_feature_loss(vl_decoder->forward(out.vl_grid->query(s.points)), s.targets);
+    };
+  }
   fit_sdf(bank, predict, opt, c, observed, "map", out, out.timings, hooks);
   for (int l = 0; l < spec.num_levels(); ++l) grid->set_level_enabled(l, true);
   if (train_decoder) {
     decoder->eval();
     for (auto& p : decoder->parameters()) p.set_requires_grad(false);
+    if (map_vl) {
+      vl_decoder->eval();
+      for (auto& p : vl_decoder->parameters()) p.set_requires_grad(false);
+    }
   }
 
   out.field = field;

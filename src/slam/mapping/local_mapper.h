@@ -16,7 +16,10 @@
 #include "models/decoders/sdf_decoder.h"
 #include "models/encoders/sdf_encoder.h"
 #include "models/fields/sdf_field.h"
+#include "models/decoders/vl_decoder.h"
 #include "slam/mapping/grid_builder.h"
+#include "slam/semantics/feature_bank.h"
+#include "slam/semantics/vl_mapping.h"
 #include "slam/sdf/ray_bank.h"
 #include "slam/sdf/sdf_fit.h"
 #include "slam/sdf/sdf_loss.h"
@@ -44,6 +47,7 @@ struct LocalMappingConfig : SdfFitSchedule {
   double decoder_learning_rate = 1e-3;  // "no-ed" only (the pre-training step size)
   GridBuilderConfig grid;
   GridInitConfig init;
+  VlMappingConfig vl;  // the joint VL field (used when map_local gets VL input)
 
   static LocalMappingConfig from_json(const Json& j, const std::string& path);
   Json to_json() const;
@@ -54,6 +58,17 @@ struct LocalMappingResult : SdfFitHistory {
   SdfField field{nullptr};             // grid (world = submap frame) + the frozen decoder
   HierarchicalGrid observed{nullptr};  // see slam/observed_grid.h
   MappingTimings timings;
+  // Joint VL mapping only: the VL grid (same frame as the SDF grid) and the
+  // decoder it was mapped with ("no-ed": a new one, trained with the map).
+  HierarchicalGrid vl_grid{nullptr};
+  VlDecoder vl_decoder{nullptr};
+};
+
+// The lifted points of the bank's frames (same frame order) and the
+// pre-trained VL decoder: map_local then maps the VL field jointly.
+struct VlMappingInput {
+  const FeatureBank* features = nullptr;
+  VlDecoder decoder{nullptr};
 };
 
 // Cost of one batch of samples for a grid in the world frame and a decoder:
@@ -71,10 +86,14 @@ using MappingEpochCallback = std::function<void(int epochs_done, const SdfField&
 // one). encoders: one per grid level for "full", ignored otherwise. Throws
 // higs::Error when the bank holds no valid ray, the decoder's input width
 // does not match the grid levels or "full" has no encoders.
+// vl (optional): joint VL mapping (vl_mapping.h) under config.vl; the VL
+// decoder is frozen like the SDF decoder ("no-ed": replaced by a new one
+// trained with the map).
 LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder,
                              const LocalMappingConfig& config,
                              std::vector<SdfEncoder> encoders = {},
-                             const MappingEpochCallback& on_epoch = {});
+                             const MappingEpochCallback& on_epoch = {},
+                             const VlMappingInput& vl = {});
 
 // The encoders' input samples: every frame's rays at once, at least
 // config.min_rays_per_epoch rays in all (the same rule at training time).

@@ -7,6 +7,10 @@
 #include "core/base/error.h"
 #include "core/base/progress.h"
 #include "core/base/clock.h"
+#include "core/map/map_file.h"
+#include "slam/semantics/feature_lifting.h"
+
+#include <ATen/CPUGeneratorImpl.h>
 
 namespace higs {
 namespace {
@@ -47,8 +51,16 @@ void SdfMapRunConfig::validate(const std::string& path) const {
   metrics.validate(p + "metrics");
 }
 
+std::map<int, std::string> instance_category_names(const Dataset& ds) {
+  std::map<int, std::string> names = {{-2, "wall"}, {-3, "floor"}, {-4, "ceiling"}};
+  if (const auto* gt = ds.ground_truth()) {
+    for (const auto& o : gt->objects) names[o.instance_id] = o.category;
+  }
+  return names;
+}
+
 SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const SdfMapRunConfig& c,
-                                std::vector<SdfEncoder> encoders) {
+                                std::vector<SdfEncoder> encoders, VlDecoder vl_decoder) {
   c.validate("map");
   const auto t_start = Clock::now();
   SdfMapRunResult out;
@@ -60,19 +72,42 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
   int64_t n = (ds.size() + c.frame_stride - 1) / c.frame_stride;
   if (c.max_frames > 0) n = std::min(n, c.max_frames);
   if (n == 0) throw Error("map: dataset '" + ds.name() + "' has no frames");
+  const VlMappingConfig& vc = c.mapping.vl;
+  FeatureBank features(vc.holdout_fraction, c.mapping.seed + 11);
+  bool use_vl = false;
   {
+    auto lift_gen = at::make_generator<at::CPUGeneratorImpl>(c.mapping.seed + 13);
     Progress progress("load frames", n);
     for (int64_t k = 0; k < n; ++k) {
-      bank.add_frame(ds.frame(k * c.frame_stride));
+      const Frame f = ds.frame(k * c.frame_stride);
+      if (k == 0) {
+        use_vl = vc.semantics == "on" || (vc.semantics == "auto" && frame_has_features(f));
+        if (use_vl && !frame_has_features(f)) {
+          throw Error("map: mapping.vl.semantics is \"on\" but frame 0 of '" + ds.name() +
+                      "' carries no VL features (instance masks + feature table, or a dense map)");
+        }
+        if (use_vl && !vl_decoder) throw Error("map: joint VL mapping needs a VL decoder");
+      }
+      bank.add_frame(f);
+      if (use_vl) {
+        check_frame_features(f);
+        features.add_frame(lift_frame_features(f, f.T_world_sensor, vc.lifting, lift_gen));
+      }
       progress.advance();
     }
   }
   breakdown["load"] = seconds_since(t0);
 
   t0 = Clock::now();
-  out.mapping = map_local(bank, decoder, c.mapping, std::move(encoders));
+  VlMappingInput vl_input;
+  if (use_vl) vl_input = {&features, vl_decoder};
+  out.mapping = map_local(bank, decoder, c.mapping, std::move(encoders), {}, vl_input);
   breakdown["mapping"] = seconds_since(t0);
   out.map = SdfMap::single(out.mapping.field, out.mapping.observed);
+  if (out.mapping.vl_grid) {
+    out.map.submaps[0].vl = out.mapping.vl_grid;
+    out.map.vl_decoder_hash = module_content_hash(*out.mapping.vl_decoder);
+  }
 
   t0 = Clock::now();
   MarchingCubesConfig mesh_config;
@@ -110,6 +145,19 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
                   {"timings_s", out.mapping.timings.to_json()},
                   {"seconds_per_epoch",
                    c.mapping.epochs > 0 ? out.mapping.timings.total_s / c.mapping.epochs : 0.0}};
+  if (out.mapping.vl_grid) {
+    t0 = Clock::now();
+    VlField vl(out.mapping.vl_grid, out.mapping.vl_decoder);
+    Json v = vl_similarity_metrics(vl->features_no_grad(features.held_out_points()), features.held_out_targets(),
+                                   features.held_out_labels(), instance_category_names(ds));
+    v["lifted_points"] = features.num_points();
+    v["grid"] = out.mapping.vl_grid->spec().to_json();
+    v["grid_bytes"] = out.mapping.vl_grid->total_memory_bytes();
+    v["final_vl_loss"] = out.mapping.epoch_extra.empty() ? Json(nullptr) : Json(out.mapping.epoch_extra.back());
+    m["vl"] = v;
+    m["map_bytes"] = m["map_bytes"].get<int64_t>() + out.mapping.vl_grid->total_memory_bytes();
+    breakdown["vl_evaluation"] = seconds_since(t0);
+  }
   m["time_breakdown_s"] = breakdown;
   m["time_s"] = seconds_since(t_start);
   out.map.info = {{"dataset", ds.name()}, {"frames", n}, {"config", c.to_json()}};

@@ -11,6 +11,7 @@
 #pragma once
 #include <torch/types.h>
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -50,8 +51,18 @@ struct SdfMapRunResult {
 
 // Runs load + map + mesh + evaluation (when the dataset has a GT mesh).
 // encoders: one per grid level, used when mapping.initialisation = "full".
+// Joint VL mapping (mapping.vl.semantics "auto" with features in the frames,
+// or "on") needs vl_decoder; the map then holds grid "vl" and the metrics
+// "vl": the mean cosine similarity of the decoded field at held-out lifted
+// points, overall and per category.
 SdfMapRunResult run_sdf_mapping(const Dataset& dataset, SdfDecoder decoder,
                                 const SdfMapRunConfig& config,
-                                std::vector<SdfEncoder> encoders = {});
+                                std::vector<SdfEncoder> encoders = {},
+                                VlDecoder vl_decoder = VlDecoder(nullptr));
+
+// Category names of dataset instance ids for the per-category VL metrics:
+// the ground-truth objects' categories, and the synthetic world's background
+// ids (wall -2, floor -3, ceiling -4).
+std::map<int, std::string> instance_category_names(const Dataset& dataset);
 
 }  // namespace higs

@@ -61,13 +61,15 @@ int64_t SdfFitSchedule::passes_per_epoch(int64_t frames) const {
 Json MappingTimings::to_json() const {
   return {{"setup_s", setup_s},       {"encoder_s", encoder_s}, {"sampling_s", sampling_s}, {"forward_s", forward_s},
           {"backward_s", backward_s}, {"step_s", step_s},         {"observed_s", observed_s},
-          {"total_s", total_s}};
+          {"extra_s", extra_s},       {"total_s", total_s}};
 }
 
 Json SdfFitHistory::history_json() const {
-  return {{"loss", to_json_array(epoch_loss)},
-          {"near_surface", to_json_array(epoch_near_surface)},
-          {"free_space", to_json_array(epoch_free_space)}};
+  Json j = {{"loss", to_json_array(epoch_loss)},
+            {"near_surface", to_json_array(epoch_near_surface)},
+            {"free_space", to_json_array(epoch_free_space)}};
+  if (!epoch_extra.empty()) j["extra"] = to_json_array(epoch_extra);
+  return j;
 }
 
 void fit_sdf(const RayBank& bank, const SdfPredictor& predict, torch::optim::Optimizer& opt,
@@ -95,6 +97,7 @@ void fit_sdf(const RayBank& bank, const SdfPredictor& predict, torch::optim::Opt
     auto sum_total = torch::zeros({}, torch::kFloat64);
     auto sum_near = torch::zeros({}, torch::kFloat64);
     auto sum_free = torch::zeros({}, torch::kFloat64);
+    auto sum_extra = torch::zeros({}, torch::kFloat64);
     for (int64_t pass = 0; pass < passes; ++pass) {
       const auto order =
           c.shuffle_frames ? frames.index_select(0, torch::randperm(nf, gen, torch::kInt64)) : frames;
@@ -112,15 +115,23 @@ void fit_sdf(const RayBank& bank, const SdfPredictor& predict, torch::optim::Opt
         t0 = Clock::now();
         opt.zero_grad();
         const SdfLossTerms loss = sdf_loss(predict(s.points), s.bound, c.loss);
+        torch::Tensor total = loss.total;
+        if (hooks.extra_cost) {
+          const auto te = Clock::now();
+          const torch::Tensor extra = hooks.extra_cost(ids, gen);
+          total = total + extra;
+          sum_extra += extra.detach();
+          timings.extra_s += seconds_since(te);
+        }
         timings.forward_s += seconds_since(t0);
         t0 = Clock::now();
-        loss.total.backward();
+        total.backward();
         timings.backward_s += seconds_since(t0);
         t0 = Clock::now();
         opt.step();
         timings.step_s += seconds_since(t0);
 
-        sum_total += loss.total.detach();
+        sum_total += total.detach();
         sum_near += loss.near_surface.detach();
         sum_free += loss.free_space.detach();
         history.samples += s.points.size(0);
@@ -132,6 +143,7 @@ void fit_sdf(const RayBank& bank, const SdfPredictor& predict, torch::optim::Opt
     history.epoch_loss.push_back(sum_total.item<double>() / double(batches));
     history.epoch_near_surface.push_back(sum_near.item<double>() / double(batches));
     history.epoch_free_space.push_back(sum_free.item<double>() / double(batches));
+    if (hooks.extra_cost) history.epoch_extra.push_back(sum_extra.item<double>() / double(batches));
     char note[96];
     std::snprintf(note, sizeof(note), "epoch %d loss %.4f", epoch + 1, history.epoch_loss.back());
     progress.set_note(note);

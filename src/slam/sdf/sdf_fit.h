@@ -50,6 +50,7 @@ struct MappingTimings {
   double backward_s = 0;  // autograd
   double step_s = 0;      // optimiser update
   double observed_s = 0;  // observed-grid marks
+  double extra_s = 0;     // the extra cost's forward (joint VL mapping), inside forward_s
   double total_s = 0;
   Json to_json() const;
 };
@@ -58,9 +59,11 @@ struct MappingTimings {
 struct SdfFitHistory {
   std::vector<double> epoch_loss;  // mean total cost per epoch
   std::vector<double> epoch_near_surface, epoch_free_space;
+  std::vector<double> epoch_extra;  // mean extra cost per epoch (joint VL mapping; empty without)
   int64_t steps = 0;
   int64_t samples = 0;  // supervision samples seen over all steps
-  Json history_json() const;  // {"loss": [...], "near_surface": [...], "free_space": [...]}
+  // {"loss": [...], "near_surface": [...], "free_space": [...]} (+ "extra": [...])
+  Json history_json() const;
 };
 
 // points: [M,3] float32, world -> predicted SDF [M], differentiable in the
@@ -70,6 +73,11 @@ using SdfPredictor = std::function<torch::Tensor(const torch::Tensor& points)>;
 struct SdfFitHooks {
   std::function<void(int epoch)> before_epoch;  // e.g. a coarse-to-fine switch
   std::function<void(int epochs_done)> after_epoch;  // e.g. snapshots of the map
+  // A cost added to the SDF cost of each step before the one backward pass
+  // (joint VL mapping: one optimiser step covers both). Gets the step's
+  // frames ([B] int64, RayBank order) and the fit's generator; returns a
+  // scalar.
+  std::function<torch::Tensor(const torch::Tensor& frame_ids, at::Generator& generator)> extra_cost;
 };
 
 // Runs schedule.epochs epochs of `optimizer` on the cost of `predict` over the

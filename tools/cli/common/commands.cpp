@@ -14,6 +14,7 @@ void add_slam_command(CLI::App& app, AppState& state);
 void add_localize_command(CLI::App& app, AppState& state);
 void add_eval_traj_command(CLI::App& app, AppState& state);
 void add_align_command(CLI::App& app, AppState& state);
+void add_ground_command(CLI::App& app, AppState& state);
 void add_train_decoder_command(CLI::App& app, AppState& state);
 void add_train_encoder_command(CLI::App& app, AppState& state);
 
@@ -29,6 +30,7 @@ void add_infer_commands(CLI::App& app, AppState& state) {
   add_localize_command(app, state);
   add_eval_traj_command(app, state);
   add_align_command(app, state);
+  add_ground_command(app, state);
 }
 
 void add_train_commands(CLI::App& app, AppState& state) {

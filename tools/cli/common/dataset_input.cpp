@@ -5,13 +5,14 @@
 
 namespace higs::cli {
 
-std::unique_ptr<Dataset> open_cli_dataset(const std::string& spec, const Json& doc, Json& synth_config) {
+std::unique_ptr<Dataset> open_cli_dataset(const std::string& spec, const Json& doc, Json& synth_config,
+                                          bool features) {
   const auto synth = parse_synth_spec(spec);
   if (!synth) return open_dataset(spec);
   SynthDatasetConfig c = SynthDatasetConfig::from_json(doc.value("synth", Json::object()), "synth");
   c.seed = synth->seed;
   if (synth->frames > 0) c.frames = synth->frames;
-  c.features = false;  // geometry only: mapping never reads the features
+  c.features = c.features && features;  // only a map with semantics reads them
   c.utterances = false;
   c.validate("synth");
   synth_config = c.to_json();

@@ -12,7 +12,9 @@
 namespace higs::cli {
 
 // synth_config gets the effective "synth" section for synth: specs (else
-// stays null). Geometry only: simulated features and utterances are off.
-std::unique_ptr<Dataset> open_cli_dataset(const std::string& spec, const Json& doc, Json& synth_config);
+// stays null). Utterances are off; simulated VL features only with
+// `features` (map with semantics) and the config's synth.features.
+std::unique_ptr<Dataset> open_cli_dataset(const std::string& spec, const Json& doc, Json& synth_config,
+                                          bool features = false);
 
 }  // namespace higs::cli

@@ -19,7 +19,9 @@
 #include "core/viz/sdf_slice.h"
 #include "models/encoders/sdf_encoder.h"
 #include "models/fields/sdf_map_io.h"
+#include "models/decoders/vl_decoder.h"
 #include "slam/mapping/sdf_map_run.h"
+#include "slam/semantics/feature_lifting.h"
 
 namespace higs::cli {
 namespace {
@@ -31,6 +33,8 @@ struct MapOptions {
   int epochs = -1;  // -1 = config
   std::string init;         // "" = config map.mapping.initialisation
   std::string encoder_dir;  // "" = the shipped weights folder
+  std::string semantics;    // "" = config map.mapping.vl.semantics
+  std::string vl_decoder;   // "" = weights/vl_decoder.pt
   double slice_z_m = std::numeric_limits<double>::quiet_NaN();  // NaN = 40 % up the map's box
 };
 
@@ -49,6 +53,7 @@ Json run_map(const AppState& state, const MapOptions& o) {
   SdfMapRunConfig config = SdfMapRunConfig::from_json(doc.value("map", Json::object()), "map");
   if (o.epochs >= 0) config.mapping.epochs = o.epochs;  // flags win over the config
   if (!o.init.empty()) config.mapping.initialisation = o.init;
+  if (!o.semantics.empty()) config.mapping.vl.semantics = o.semantics;
   config.validate("map");
   const std::string decoder_path = o.decoder.empty() ? default_weights_path("sdf_decoder.pt") : o.decoder;
   SdfDecoder decoder = load_sdf_decoder(decoder_path);
@@ -59,9 +64,20 @@ Json run_map(const AppState& state, const MapOptions& o) {
   }
 
   Json synth_config;
-  auto ds = open_cli_dataset(o.dataset, doc, synth_config);
+  auto ds = open_cli_dataset(o.dataset, doc, synth_config, config.mapping.vl.semantics != "off");
   spdlog::info("map: dataset '{}' ({} frames), decoder '{}'", o.dataset, ds->size(), decoder_path);
-  SdfMapRunResult r = run_sdf_mapping(*ds, decoder, config, encoders);
+  // The VL decoder only when the field will be mapped: "on", or "auto" with
+  // features in the first frame.
+  VlDecoder vl_decoder{nullptr};
+  std::string vl_decoder_path;
+  const std::string sem = config.mapping.vl.semantics;
+  if (sem == "on" || (sem == "auto" && ds->size() > 0 && frame_has_features(ds->frame(0)))) {
+    vl_decoder_path = o.vl_decoder.empty() ? default_weights_path("vl_decoder.pt") : o.vl_decoder;
+    vl_decoder = load_vl_decoder(vl_decoder_path);
+    spdlog::info("map: the frames carry VL features; mapping the VL field with '{}' (--semantics off skips it)",
+                 vl_decoder_path);
+  }
+  SdfMapRunResult r = run_sdf_mapping(*ds, decoder, config, encoders, vl_decoder);
 
   // Outputs: map, mesh, metrics, effective config.
   const auto t0 = std::chrono::steady_clock::now();
@@ -73,8 +89,13 @@ Json run_map(const AppState& state, const MapOptions& o) {
     // The decoder was trained with this map: it travels with it.
     map_decoder = (out / "decoder.pt").string();
     save_sdf_decoder(map_decoder, r.mapping.field->decoder());
+    if (r.mapping.vl_decoder) {
+      vl_decoder_path = (out / "vl_decoder.pt").string();
+      save_vl_decoder(vl_decoder_path, r.mapping.vl_decoder);
+    }
   }
   r.map.info["decoder_file"] = map_decoder;
+  if (r.mapping.vl_grid) r.map.info["vl_decoder_file"] = vl_decoder_path;
   save_sdf_map((out / "map.higs").string(), r.map);
   write_ply((out / "mesh.ply").string(), r.mesh);
   write_map_slice((out / "sdf_slice.png").string(), r.map, o.slice_z_m);
@@ -85,6 +106,7 @@ Json run_map(const AppState& state, const MapOptions& o) {
   m["time_s"] = m["time_s"].get<double>() + m["time_breakdown_s"]["writing"].get<double>();
   m["dataset"] = o.dataset;
   m["decoder"] = map_decoder;
+  if (r.mapping.vl_grid) m["vl_decoder"] = vl_decoder_path;
   Json effective = {{"map", config.to_json()}};
   if (!synth_config.is_null()) effective["synth"] = synth_config;
   m["config"] = effective;
@@ -137,6 +159,10 @@ void add_map_command(CLI::App& app, AppState& state) {
   cmd->add_option("--init", o->init, "Initialisation: full (encoders), no-e (random features), no-ed (also a new decoder); default: config")
       ->check(CLI::IsMember({"full", "no-e", "no-ed"}));
   cmd->add_option("--encoders", o->encoder_dir, "Folder of sdf_encoder_l<k>.pt (default: weights/)");
+  cmd->add_option("--semantics", o->semantics,
+                  "VL field: auto (when the frames carry features), on (require them), off; default: config")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
+  cmd->add_option("--vl-decoder", o->vl_decoder, "VL decoder weights (default: weights/vl_decoder.pt)");
   cmd->add_option("--slice-z", o->slice_z_m, "Height of sdf_slice.png in metres (default: 40 % up the map's box)");
   cmd->callback([&state, o] { state.action = [&state, o] { run_map(state, *o); }; });
 
@@ -147,6 +173,8 @@ void add_map_command(CLI::App& app, AppState& state) {
   demo->add_option("--out", d->out, "Output folder")->capture_default_str();
   demo->add_option("--decoder", d->decoder, "SDF decoder weights (default: weights/sdf_decoder.pt)");
   demo->add_option("--epochs", d->epochs, "Mapping epochs (default 20)")->check(CLI::NonNegativeNumber);
+  demo->add_option("--semantics", d->semantics, "VL field: auto, on, off (default: config, auto)")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
   demo->callback([&state, d] { state.action = [&state, d] { print_summary(run_map(state, *d)); }; });
 }
 

@@ -1,0 +1,78 @@
+#include "models/fields/vl_field.h"
+
+#include "core/base/error.h"
+#include "core/base/tensor_check.h"
+
+namespace higs {
+
+VlFieldImpl::VlFieldImpl(HierarchicalGrid grid, VlDecoder decoder, const Eigen::Matrix4d& T_world_submap)
+    : grid_(register_module("grid", grid)),
+      decoder_(register_module("decoder", decoder)),
+      T_world_submap_(T_world_submap) {
+  if (decoder_->config().input_dim != grid_->spec().total_feature_dim()) {
+    throw Error("VlField: VL decoder input_dim " + std::to_string(decoder_->config().input_dim) +
+                " does not match the VL grid's feature width " +
+                std::to_string(grid_->spec().total_feature_dim()));
+  }
+  const Eigen::Matrix4d T = T_world_submap.inverse();
+  auto R = torch::empty({3, 3}, torch::kFloat64);
+  auto t = torch::empty({3}, torch::kFloat64);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) R[i][j] = T(i, j);
+    t[i] = T(i, 3);
+  }
+  R_submap_world_ = register_buffer("R_submap_world", R.to(torch::kFloat32));
+  t_submap_world_ = register_buffer("t_submap_world", t.to(torch::kFloat32));
+}
+
+torch::Tensor VlFieldImpl::to_submap(const torch::Tensor& p) const {
+  TORCH_CHECK(p.dim() == 2 && p.size(1) == 3, "VlField: points must be [N,3], got ", shape_string(p));
+  return torch::addmm(t_submap_world_.to(p.dtype()), p, R_submap_world_.to(p.dtype()).t());
+}
+
+torch::Tensor VlFieldImpl::forward(const torch::Tensor& points_world) {
+  return decoder_->forward(grid_->query(to_submap(points_world)));
+}
+
+torch::Tensor VlFieldImpl::features_no_grad(const torch::Tensor& points_world, int64_t chunk) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> out;
+  for (int64_t i = 0; i < points_world.size(0); i += chunk) {
+    const auto f = forward(points_world.slice(0, i, std::min(i + chunk, points_world.size(0))));
+    out.push_back(f / f.norm(2, 1, true).clamp_min(1e-8));
+  }
+  return out.empty() ? torch::zeros({0, decoder_->config().output_dim}, points_world.options())
+                     : torch::cat(out);
+}
+
+torch::Tensor VlFieldImpl::observed(const torch::Tensor& points_world) const {
+  const auto p = to_submap(points_world);
+  auto ok = torch::ones({p.size(0)}, torch::kBool);
+  for (int l = 0; l < grid_->num_levels(); ++l) ok &= level_cells_allocated(grid_, l, p);
+  return ok;
+}
+
+torch::Tensor level_cells_allocated(const HierarchicalGrid& grid, int level, const torch::Tensor& points) {
+  check_tensor(points, "points", {-1, 3});
+  const GridSpec& spec = grid->spec();
+  const auto res = spec.resolution(level);
+  const double voxel = spec.levels[size_t(level)].voxel_size_m;
+  const auto lo = torch::tensor({spec.bounds_min.x(), spec.bounds_min.y(), spec.bounds_min.z()},
+                                torch::kFloat64);
+  const auto u = (points.to(torch::kFloat64) - lo) / voxel;
+  const auto cell = u.floor().to(torch::kInt64);
+  const auto hi = torch::tensor({res[0] - 2, res[1] - 2, res[2] - 2}, torch::kInt64);
+  auto inside = (u == u).all(1) & (cell >= 0).all(1) & (cell <= hi).all(1);
+  const auto index = grid->level_index(level);
+  if (!index.defined()) return inside;
+  const auto c = cell.clamp_min(0).minimum(hi);
+  auto all = inside.clone();
+  for (int corner = 0; corner < 8; ++corner) {
+    const auto v = c + torch::tensor({(corner >> 2) & 1, (corner >> 1) & 1, corner & 1}, torch::kInt64);
+    const auto flat = (v.select(1, 0) * res[1] + v.select(1, 1)) * res[2] + v.select(1, 2);
+    all &= index.reshape({-1}).index_select(0, flat) >= 0;
+  }
+  return all;
+}
+
+}  // namespace higs

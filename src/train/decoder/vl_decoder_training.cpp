@@ -1,0 +1,281 @@
+#include "train/decoder/vl_decoder_training.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <spdlog/spdlog.h>
+#include <torch/optim/adam.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/base/clock.h"
+#include "core/base/error.h"
+#include "core/base/progress.h"
+#include "core/data/synth_dataset.h"
+#include "slam/semantics/feature_bank.h"
+#include "slam/semantics/vl_loss.h"
+#include "slam/semantics/vl_mapping.h"
+#include "train/common/checkpoint_file.h"
+
+namespace higs {
+namespace {
+
+struct VlTrainRoom {
+  uint64_t seed = 0;
+  std::unique_ptr<FeatureBank> bank;
+  HierarchicalGrid grid{nullptr};
+};
+
+// Renders the rooms of one chunk with their features, lifts them and
+// allocates each room's VL grid around its lifted points.
+std::vector<VlTrainRoom> vlt_render_rooms(const VlDecoderTrainingConfig& c, const std::vector<uint64_t>& seeds) {
+  std::vector<VlTrainRoom> rooms;
+  Progress progress("render VL rooms", int64_t(seeds.size()));
+  for (uint64_t seed : seeds) {
+    SynthDatasetConfig sc = c.synth;
+    sc.seed = seed;
+    sc.frames = c.frames_per_scene;
+    sc.features = true;
+    sc.utterances = false;
+    sc.render.width = c.width;
+    sc.render.height = c.height;
+    const SynthDataset ds(sc);
+    VlTrainRoom r;
+    r.seed = seed;
+    r.bank = std::make_unique<FeatureBank>(c.holdout_fraction, c.seed + seed);
+    auto gen = at::make_generator<at::CPUGeneratorImpl>(c.seed * 7919 + seed);
+    for (int64_t i = 0; i < ds.size(); ++i) {
+      const Frame f = ds.frame(i);
+      r.bank->add_frame(lift_frame_features(f, f.T_world_sensor, c.lifting, gen));
+    }
+    if (r.bank->num_points() == 0) {
+      throw Error("VL decoder training: room seed " + std::to_string(seed) + " has no lifted points");
+    }
+    VlMappingConfig vc;
+    vc.levels = c.grid.levels;
+    vc.allocation_distance_m = c.allocation_distance_m;
+    vc.init = c.init;
+    r.grid = build_vl_grid(build_grid_spec(r.bank->points(), c.grid), r.bank->points(), vc);
+    rooms.push_back(std::move(r));
+    progress.advance();
+  }
+  return rooms;
+}
+
+void vlt_save_checkpoint(const std::string& path, int chunks_done, VlDecoder& decoder, torch::optim::Adam& opt,
+                         const VlDecoderTrainingResult& res, const VlDecoderTrainingConfig& c) {
+  torch::serialize::OutputArchive ar, dec, dopt;
+  decoder->save(dec);
+  opt.save(dopt);
+  ar.write("decoder", dec);
+  ar.write("decoder_optimizer", dopt);
+  const Json meta = {{"chunks_done", chunks_done},         {"seeds", c.seeds_json()},
+                     {"decoder", c.decoder.to_json()},     {"chunk_loss", res.chunk_loss},
+                     {"chunk_held_out_cos", res.chunk_held_out_cos}};
+  write_checkpoint(path, ar, meta);
+}
+
+int vlt_load_checkpoint(const std::string& path, VlDecoder& decoder, torch::optim::Adam& opt,
+                        VlDecoderTrainingResult& res, const VlDecoderTrainingConfig& c) {
+  const std::string where = "checkpoint '" + path + "'";
+  torch::serialize::InputArchive ar;
+  const Json meta = open_checkpoint(path, "VL-decoder-training", ar);
+  if (meta.at("seeds") != c.seeds_json()) {
+    throw Error(where + " was made with room seeds " + meta.at("seeds").dump() + ", the config asks for " +
+                c.seeds_json().dump());
+  }
+  if (meta.at("decoder") != c.decoder.to_json()) {
+    throw Error(where + " holds VL decoder " + meta.at("decoder").dump() + ", the config asks for " +
+                c.decoder.to_json().dump());
+  }
+  try {
+    torch::serialize::InputArchive dec, dopt;
+    ar.read("decoder", dec);
+    decoder->load(dec);
+    ar.read("decoder_optimizer", dopt);
+    opt.load(dopt);
+  } catch (const c10::Error& e) {
+    throw Error(where + ": unreadable (" + e.what_without_backtrace() + ")");
+  }
+  res.chunk_loss = meta.at("chunk_loss").get<std::vector<double>>();
+  res.chunk_held_out_cos = meta.at("chunk_held_out_cos").get<std::vector<double>>();
+  return meta.at("chunks_done").get<int>();
+}
+
+// Mean cosine similarity of the decoded grids at every room's held-out points.
+double vlt_held_out_cos(std::vector<VlTrainRoom>& rooms, VlDecoder& decoder) {
+  torch::NoGradGuard no_grad;
+  double sum = 0;
+  int64_t n = 0;
+  for (auto& r : rooms) {
+    const auto& p = r.bank->held_out_points();
+    if (p.size(0) == 0) continue;
+    const auto cs = cosine_similarity_rows(decoder->forward(r.grid->query(p)), r.bank->held_out_targets());
+    sum += cs.sum().item<double>();
+    n += cs.size(0);
+  }
+  return n > 0 ? sum / double(n) : std::nan("");
+}
+
+}  // namespace
+
+VlDecoderTrainingConfig::VlDecoderTrainingConfig() {
+  first_seed = 2000;
+  num_scenes = 64;
+  frames_per_scene = 16;
+}
+
+VlDecoderTrainingConfig VlDecoderTrainingConfig::from_json(const Json& j, const std::string& path) {
+  VlDecoderTrainingConfig c;
+  ConfigReader r(j, path);
+  c.read(r);
+  r.get("scenes_per_chunk", c.scenes_per_chunk);
+  r.get("epochs_per_chunk", c.epochs_per_chunk);
+  r.get("rounds", c.rounds);
+  r.get("scenes_per_batch", c.scenes_per_batch);
+  r.get("points_per_scene", c.points_per_scene);
+  r.get("decoder_learning_rate", c.decoder_learning_rate);
+  r.get("feature_learning_rate", c.feature_learning_rate);
+  r.get("holdout_fraction", c.holdout_fraction);
+  r.get("allocation_distance_m", c.allocation_distance_m);
+  r.get("seed", c.seed);
+  r.section("decoder", c.decoder);
+  r.section("lifting", c.lifting);
+  r.section("grid", c.grid);
+  r.section("init", c.init);
+  r.finish();
+  c.validate(path);
+  return c;
+}
+
+Json VlDecoderTrainingConfig::to_json() const {
+  Json j = {{"scenes_per_chunk", scenes_per_chunk},
+            {"epochs_per_chunk", epochs_per_chunk},
+            {"rounds", rounds},
+            {"scenes_per_batch", scenes_per_batch},
+            {"points_per_scene", points_per_scene},
+            {"decoder_learning_rate", decoder_learning_rate},
+            {"feature_learning_rate", feature_learning_rate},
+            {"holdout_fraction", holdout_fraction},
+            {"allocation_distance_m", allocation_distance_m},
+            {"seed", seed},
+            {"decoder", decoder.to_json()},
+            {"lifting", lifting.to_json()},
+            {"grid", grid.to_json()},
+            {"init", init.to_json()}};
+  write(j);
+  return j;
+}
+
+void VlDecoderTrainingConfig::validate(const std::string& path) const {
+  const std::string p = path.empty() ? std::string() : path + ".";
+  TrainingRoomsConfig::validate(path);
+  config_require(scenes_per_chunk > 0, p + "scenes_per_chunk", "must be > 0", scenes_per_chunk);
+  config_require(epochs_per_chunk >= 0, p + "epochs_per_chunk", "must be >= 0", epochs_per_chunk);
+  config_require(rounds > 0, p + "rounds", "must be > 0", rounds);
+  config_require(scenes_per_batch > 0, p + "scenes_per_batch", "must be > 0", scenes_per_batch);
+  config_require(points_per_scene > 0, p + "points_per_scene", "must be > 0", points_per_scene);
+  config_require(std::isfinite(decoder_learning_rate) && decoder_learning_rate > 0, p + "decoder_learning_rate",
+                 "must be > 0", decoder_learning_rate);
+  config_require(std::isfinite(feature_learning_rate) && feature_learning_rate > 0, p + "feature_learning_rate",
+                 "must be > 0", feature_learning_rate);
+  config_require(holdout_fraction >= 0 && holdout_fraction < 1, p + "holdout_fraction", "must be in [0, 1)",
+                 holdout_fraction);
+  config_require(std::isfinite(allocation_distance_m) && allocation_distance_m >= 0, p + "allocation_distance_m",
+                 "must be >= 0", allocation_distance_m);
+  decoder.validate(p + "decoder");
+  lifting.validate(p + "lifting");
+  grid.validate(p + "grid");
+  init.validate(p + "init");
+  int64_t width = 0;
+  for (const auto& l : grid.levels) width += l.feature_dim;
+  config_require(width == decoder.input_dim, p + "decoder.input_dim", "must equal the grid levels' feature sum",
+                 decoder.input_dim);
+  config_require(decoder.output_dim == synth.semantics.dim, p + "decoder.output_dim",
+                 "must equal the rooms' feature width synth.semantics.dim", decoder.output_dim);
+}
+
+VlDecoderTrainingResult train_vl_decoder(const VlDecoderTrainingConfig& c, const std::string& checkpoint_path,
+                                         bool resume) {
+  c.validate("train_vl_decoder");
+  VlDecoderTrainingResult res;
+  torch::manual_seed(c.seed);
+  VlDecoder decoder(c.decoder);
+  decoder->train();
+  torch::optim::Adam dec_opt(decoder->parameters(), torch::optim::AdamOptions(c.decoder_learning_rate));
+  int start = 0;
+  if (resume) {
+    start = vlt_load_checkpoint(checkpoint_path, decoder, dec_opt, res, c);
+    res.resumed_from_chunk = start;
+    spdlog::info("train VL decoder: resumed from '{}' after chunk {}", checkpoint_path, start);
+  }
+  const auto seeds = c.seeds();
+  const int chunks_per_round = int((seeds.size() + size_t(c.scenes_per_chunk) - 1) / size_t(c.scenes_per_chunk));
+  const int total_chunks = chunks_per_round * c.rounds;
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(c.seed + 1);
+  for (int chunk = start; chunk < total_chunks; ++chunk) {
+    const size_t first = size_t(chunk % chunks_per_round) * size_t(c.scenes_per_chunk);
+    const std::vector<uint64_t> chunk_seeds(seeds.begin() + long(first),
+                                            seeds.begin() + long(std::min(seeds.size(), first + size_t(c.scenes_per_chunk))));
+    auto t0 = Clock::now();
+    std::vector<VlTrainRoom> rooms = vlt_render_rooms(c, chunk_seeds);
+    res.data_time_s += seconds_since(t0);
+
+    t0 = Clock::now();
+    std::vector<torch::Tensor> grid_params;
+    for (auto& r : rooms) {
+      for (auto& p : r.grid->parameters()) grid_params.push_back(p);
+    }
+    torch::optim::Adam grid_opt(grid_params, torch::optim::AdamOptions(c.feature_learning_rate));
+    const int64_t nr = int64_t(rooms.size());
+    const int64_t batches = (nr + c.scenes_per_batch - 1) / c.scenes_per_batch;
+    char label[64];
+    std::snprintf(label, sizeof(label), "VL decoder chunk %d/%d", chunk + 1, total_chunks);
+    Progress progress(label, int64_t(c.epochs_per_chunk) * batches);
+    double last_epoch = std::nan("");
+    for (int epoch = 0; epoch < c.epochs_per_chunk; ++epoch) {
+      const auto order = torch::randperm(nr, gen, torch::kInt64);
+      auto sum = torch::zeros({}, torch::kFloat64);
+      for (int64_t b = 0; b < batches; ++b) {
+        dec_opt.zero_grad();
+        grid_opt.zero_grad();
+        torch::Tensor loss;
+        const int64_t end = std::min(nr, (b + 1) * c.scenes_per_batch);
+        for (int64_t k = b * c.scenes_per_batch; k < end; ++k) {
+          auto& r = rooms[size_t(order[k].item<int64_t>())];
+          const int64_t frames = r.bank->num_frames();
+          const int64_t per_frame = (c.points_per_scene + frames - 1) / frames;
+          const VlSamples s = r.bank->sample(torch::arange(frames, torch::kInt64), per_frame, gen);
+          const auto l = cosine_feature_loss(decoder->forward(r.grid->query(s.points)), s.targets);
+          loss = loss.defined() ? loss + l : l;
+        }
+        loss = loss / double(end - b * c.scenes_per_batch);
+        loss.backward();
+        dec_opt.step();
+        grid_opt.step();
+        sum += loss.detach();
+        progress.advance();
+      }
+      last_epoch = sum.item<double>() / double(batches);
+      char note[64];
+      std::snprintf(note, sizeof(note), "epoch %d cos cost %.4f", epoch + 1, last_epoch);
+      progress.set_note(note);
+    }
+    progress.finish();
+    decoder->eval();
+    res.chunk_loss.push_back(last_epoch);
+    res.chunk_held_out_cos.push_back(vlt_held_out_cos(rooms, decoder));
+    decoder->train();
+    res.train_time_s += seconds_since(t0);
+    spdlog::info("train VL decoder: chunk {}/{} ({} rooms): cost {:.4f}, held-out cos-sim {:.4f}", chunk + 1,
+                 total_chunks, rooms.size(), last_epoch, res.chunk_held_out_cos.back());
+    res.chunks_done = chunk + 1;
+    if (!checkpoint_path.empty()) vlt_save_checkpoint(checkpoint_path, chunk + 1, decoder, dec_opt, res, c);
+  }
+  res.chunks_done = std::max(res.chunks_done, start);
+  decoder->eval();
+  for (auto& p : decoder->parameters()) p.set_requires_grad(false);
+  res.decoder = decoder;
+  return res;
+}
+
+}  // namespace higs

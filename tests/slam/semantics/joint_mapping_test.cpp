@@ -1,0 +1,67 @@
+// Joint SDF + VL mapping on a tiny synthetic room with features: one
+// optimiser step covers both costs, the VL cost falls and the decoded field
+// moves towards the held-out lifted features.
+#include <gtest/gtest.h>
+
+#include <ATen/CPUGeneratorImpl.h>
+
+#include "core/data/synth_dataset.h"
+#include "slam/mapping/local_mapper.h"
+#include "slam/semantics/vl_loss.h"
+#include "support/test_decoders.h"
+
+namespace higs {
+namespace {
+
+TEST(JointMapping, OneStepCoversBothCostsAndTheVlFieldLearns) {
+  SynthDatasetConfig sc;
+  sc.seed = 4;
+  sc.frames = 6;
+  sc.utterances = false;
+  sc.render.width = 64;
+  sc.render.height = 48;
+  const SynthDataset ds(sc);
+  LocalMappingConfig c;
+  c.initialisation = "no-e";
+  c.epochs = 12;
+  c.frames_per_batch = 2;
+  c.min_rays_per_epoch = 0;
+  c.vl.learning_rate = 0.02;
+  RayBank bank(c.sampling.min_depth_m, c.sampling.max_depth_m);
+  FeatureBank features(0.2, 1);
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(0);
+  for (int64_t i = 0; i < ds.size(); ++i) {
+    const Frame f = ds.frame(i);
+    bank.add_frame(f);
+    features.add_frame(lift_frame_features(f, f.T_world_sensor, c.vl.lifting, gen));
+  }
+  ASSERT_GT(features.num_held_out(), 50);
+  torch::manual_seed(5);
+  VlDecoder vl_decoder;
+  LocalMappingResult r = map_local(bank, test::mean_decoder(), c, {}, {}, {&features, vl_decoder});
+  ASSERT_TRUE(r.vl_grid);
+  ASSERT_EQ(r.epoch_extra.size(), 12u);
+  EXPECT_LT(r.epoch_extra.back(), 0.7 * r.epoch_extra.front());
+  EXPECT_GT(r.timings.extra_s, 0.0);
+  // The frozen decoder did not move; the VL grid is sparse and allocated.
+  EXPECT_FALSE(r.vl_decoder->parameters()[0].requires_grad());
+  EXPECT_GT(r.vl_grid->num_feature_rows(1), 0);
+  EXPECT_LT(r.vl_grid->num_feature_rows(1), r.vl_grid->spec().num_vertices(1));
+  // Held-out points: closer to the lifted features than the start (the same
+  // run with 0 epochs).
+  LocalMappingConfig c0 = c;
+  c0.epochs = 0;
+  LocalMappingResult r0 = map_local(bank, test::mean_decoder(), c0, {}, {}, {&features, vl_decoder});
+  torch::NoGradGuard no_grad;
+  auto held_cos = [&](const LocalMappingResult& m) {
+    const auto pred = m.vl_decoder->forward(m.vl_grid->query(features.held_out_points()));
+    return cosine_similarity_rows(pred, features.held_out_targets()).mean().item<double>();
+  };
+  const double before = held_cos(r0), after = held_cos(r);
+  EXPECT_GT(after, before + 0.1) << "before " << before << " after " << after;
+  // SDF half still mapped: the loss went down.
+  EXPECT_LT(r.epoch_loss.back(), r.epoch_loss.front());
+}
+
+}  // namespace
+}  // namespace higs

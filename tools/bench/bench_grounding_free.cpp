@@ -1,0 +1,185 @@
+// Training-free grounding (Sec. 3.3.2, Table 2 rows 1-2 of the paper) on
+// held-out synthetic rooms, with the same query points and the same grouping
+// for both inputs, measured in the same run:
+//   raw:  the lifted points voxel-downsampled at 5 cm with mean-pooled 768-d
+//         features (the way Locate-3D prepares its input; no grid),
+//   ours: the same points with features decoded from the map's VL field.
+// Queries per room: "the {category}" for every object whose category is
+// unique in the room (category), "the {colour} {category}" for objects whose
+// category repeats but whose colour + category does not (category + colour),
+// and the generator's referring expressions (spatial). Top-1 box IoU with the
+// ground-truth box >= 0.25 / 0.5 gives Acc@25 / Acc@50. Memory: raw =
+// points x (3 + 768) float32; ours = SDF + VL grids (features and index
+// tensors) + the query points (3 float32 each).
+#include <ATen/CPUGeneratorImpl.h>
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <map>
+
+#include "bench_util.h"
+#include "cli/common/weights.h"
+#include "core/data/synth_dataset.h"
+#include "models/grounding/free_grounding.h"
+#include "slam/mapping/sdf_map_run.h"
+#include "slam/semantics/feature_lifting.h"
+
+namespace {
+
+struct Query {
+  std::string text, type;
+  int target = -1;
+};
+
+struct Tally {
+  int n = 0, hit25 = 0, hit50 = 0;
+  double iou_sum = 0;
+  void add(double iou) {
+    ++n;
+    hit25 += iou >= 0.25;
+    hit50 += iou >= 0.5;
+    iou_sum += iou;
+  }
+  higs::Json to_json() const {
+    return {{"queries", n},
+            {"acc25", n ? double(hit25) / n : 0.0},
+            {"acc50", n ? double(hit50) / n : 0.0},
+            {"mean_iou", n ? iou_sum / n : 0.0}};
+  }
+};
+
+std::vector<Query> room_queries(const higs::SynthDataset& ds) {
+  std::map<std::string, int> per_cat, per_cat_col;
+  const auto& objects = ds.ground_truth()->objects;
+  for (const auto& o : objects) ++per_cat[o.category], ++per_cat_col[o.color + "|" + o.category];
+  std::vector<Query> q;
+  auto spaced = [](std::string s) {
+    for (auto& ch : s) ch = ch == '_' ? ' ' : ch;
+    return s;
+  };
+  for (const auto& o : objects) {
+    if (per_cat[o.category] == 1) {
+      q.push_back({"the " + spaced(o.category), "category", o.instance_id});
+    } else if (!o.color.empty() && per_cat_col[o.color + "|" + o.category] == 1) {
+      q.push_back({"the " + o.color + " " + spaced(o.category), "category+colour", o.instance_id});
+    }
+  }
+  for (const auto& u : ds.utterances().utterances) q.push_back({u.text, "spatial", u.target_id});
+  return q;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("bench_grounding_free: training-free grounding, raw lifted cloud vs our grids");
+  std::vector<uint64_t> seeds{0, 1, 2, 3, 4};
+  int64_t frames = 100;
+  int epochs = 20;
+  double voxel_m = 0.05;
+  higs::bench::BenchOptions bo;
+  app.add_option("--seeds", seeds, "held-out synthetic room seeds")->capture_default_str();
+  app.add_option("--frames", frames, "frames per room")->capture_default_str();
+  app.add_option("--epochs", epochs, "mapping epochs")->capture_default_str();
+  app.add_option("--voxel", voxel_m, "downsampling of the raw cloud and the query points (m)")->capture_default_str();
+  higs::bench::add_bench_options(app, bo);
+  return higs::bench::run_bench(app, bo, argc, argv, [&] {
+    using namespace higs;
+    const SdfDecoder decoder = load_sdf_decoder(cli::default_weights_path("sdf_decoder.pt"));
+    const VlDecoder vl_decoder = load_vl_decoder(cli::default_weights_path("vl_decoder.pt"));
+    SdfMapRunConfig mc;
+    mc.mapping.epochs = epochs;
+    mc.mapping.vl.semantics = "on";
+    const auto encoders = load_sdf_encoders(cli::sdf_encoder_dir_or_shipped("", 2), 2);
+    const synth::SemanticTable table;
+    const FreeGroundingConfig gc;
+    std::map<std::string, std::map<std::string, Tally>> tally;  // input -> type -> tally
+    double raw_mb = 0, ours_mb = 0;
+    Json rooms = Json::array();
+    for (uint64_t seed : seeds) {
+      SynthDatasetConfig sc;
+      sc.seed = seed;
+      sc.frames = frames;
+      const SynthDataset ds(sc);
+      // Raw cloud: every mask pixel with depth, pooled at voxel_m.
+      FeatureLiftingConfig all = mc.mapping.vl.lifting;
+      all.points_per_mask = 1 << 30;
+      auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
+      std::vector<torch::Tensor> pts, feats;
+      for (int64_t i = 0; i < ds.size(); ++i) {
+        const Frame f = ds.frame(i);
+        const LiftedFeatures l = lift_frame_features(f, f.T_world_sensor, all, gen);
+        pts.push_back(l.points);
+        feats.push_back(l.features.index_select(0, l.feature_row));
+        // Pool per frame first so the full-resolution cloud never sits in memory.
+        auto [p, q] = voxel_downsample_features(pts.back(), feats.back(), voxel_m);
+        pts.back() = p;
+        feats.back() = q;
+      }
+      auto [raw_points, raw_features] = voxel_downsample_features(torch::cat(pts), torch::cat(feats), voxel_m);
+      // Ours: map the room (SDF + VL), decode at the same points.
+      const auto t0 = bench::Clock::now();
+      SdfMapRunResult r = run_sdf_mapping(ds, decoder, mc, encoders, vl_decoder);
+      const double map_s = bench::seconds_since(t0);
+      VlField vl(r.mapping.vl_grid, r.mapping.vl_decoder);
+      const auto our_features = vl->features_no_grad(raw_points);
+      const double raw_bytes = double(raw_points.size(0)) * (3 + 768) * 4;
+      const double our_bytes = double(r.map.grid_bytes() + r.map.vl_grid_bytes() + raw_points.size(0) * 3 * 4);
+      raw_mb += raw_bytes / 1e6;
+      ours_mb += our_bytes / 1e6;
+      std::map<int, const ObjectBox*> boxes;
+      for (const auto& o : ds.ground_truth()->objects) boxes[o.instance_id] = &o;
+      const auto queries = room_queries(ds);
+      std::map<std::string, std::map<std::string, Tally>> room_tally;
+      for (const auto& q : queries) {
+        const torch::Tensor text = table.text_embedding(q.text);
+        const ObjectBox& gt = *boxes.at(q.target);
+        for (const auto& [input, f] : {std::pair<std::string, torch::Tensor>{"raw", raw_features}, {"ours", our_features}}) {
+          const FreeGroundingResult g = ground_free(raw_points, f, text, gc);
+          const double iou = g.boxes.empty() ? 0.0 : box_iou(g.boxes[0].min, g.boxes[0].max, gt.min, gt.max);
+          tally[input][q.type].add(iou);
+          tally[input]["all"].add(iou);
+          room_tally[input][q.type].add(iou);
+        }
+      }
+      Json rt;
+      for (const auto& [input, types] : room_tally)
+        for (const auto& [type, t] : types) rt[input][type] = t.to_json();
+      rooms.push_back({{"seed", seed},
+                       {"query_points", raw_points.size(0)},
+                       {"raw_mb", raw_bytes / 1e6},
+                       {"ours_mb", our_bytes / 1e6},
+                       {"map_time_s", map_s},
+                       {"vl_mean_cos_sim", r.metrics["vl"]["mean_cos_sim"]},
+                       {"results", rt}});
+      std::printf("room %llu: %lld query points, raw %.1f MB, ours %.2f MB, %zu queries, mapping %.1f s\n",
+                  static_cast<unsigned long long>(seed), static_cast<long long>(raw_points.size(0)), raw_bytes / 1e6,
+                  our_bytes / 1e6, queries.size(), map_s);
+      std::fflush(stdout);
+    }
+    const double nr = double(seeds.size());
+    std::printf("\n%-6s %-17s %8s %8s %8s %10s\n", "input", "queries", "n", "Acc@25", "Acc@50", "MB/room");
+    Json results;
+    for (const char* input : {"raw", "ours"}) {
+      for (const char* type : {"category", "category+colour", "spatial", "all"}) {
+        const Tally& t = tally[input][type];
+        std::printf("%-6s %-17s %8d %8.3f %8.3f %10.2f\n", input, type, t.n, t.n ? double(t.hit25) / t.n : 0.0,
+                    t.n ? double(t.hit50) / t.n : 0.0, (std::string(input) == "raw" ? raw_mb : ours_mb) / nr);
+        results[input][type] = t.to_json();
+      }
+    }
+    std::printf("memory ratio ours / raw: 1/%.1f\n", raw_mb / ours_mb);
+    if (!bo.json_file.empty()) {
+      bench::write_json(bo.json_file, {{"bench", "bench_grounding_free"},
+                                       {"seeds", seeds},
+                                       {"frames", frames},
+                                       {"epochs", epochs},
+                                       {"voxel_m", voxel_m},
+                                       {"grounding", gc.to_json()},
+                                       {"results", results},
+                                       {"raw_mb_per_room", raw_mb / nr},
+                                       {"ours_mb_per_room", ours_mb / nr},
+                                       {"rooms", rooms}});
+    }
+    return 0;
+  });
+}

@@ -1,0 +1,131 @@
+// higs_infer ground: training-free grounding (Sec. 3.3.2 of the paper) of a
+// text query in a map with a VL field: boxes.json (ranked boxes) and
+// ground.png (top view coloured by similarity, boxes drawn).
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+
+#include "cli/common/app.h"
+#include "cli/common/sdf_map_input.h"
+#include "cli/common/weights.h"
+#include "core/base/error.h"
+#include "core/base/file_util.h"
+#include "core/synth/semantics.h"
+#include "core/viz/grounding_plot.h"
+#include "models/decoders/vl_decoder.h"
+#include "models/fields/sdf_map_mesh.h"
+#include "models/grounding/free_grounding.h"
+
+namespace higs::cli {
+namespace {
+
+struct GroundOptions {
+  SdfMapInput input;
+  std::string text;
+  std::string out;
+  std::string vl_decoder;         // "" = weights/vl_decoder.pt
+  double surface_voxel_m = 0.05;  // query points: vertices of the map's mesh at this spacing
+  std::vector<double> truth;      // optional ground-truth box, 6 numbers
+};
+
+std::vector<Eigen::Vector3f> ground_points_vector(const torch::Tensor& p) {
+  const auto c = p.contiguous();
+  const float* d = c.data_ptr<float>();
+  std::vector<Eigen::Vector3f> out(static_cast<size_t>(c.size(0)));
+  for (size_t i = 0; i < out.size(); ++i) out[i] = Eigen::Vector3f(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+  return out;
+}
+
+void run_ground(const AppState& state, const GroundOptions& o) {
+  const Json doc = resolve_config(state.opts, {"ground"});
+  const FreeGroundingConfig config = FreeGroundingConfig::from_json(doc.value("ground", Json::object()), "ground");
+  if (!o.truth.empty() && o.truth.size() != 6) {
+    throw Error("ground: --truth takes 6 numbers x0 y0 z0 x1 y1 z1, got " + std::to_string(o.truth.size()));
+  }
+  if (std::filesystem::exists(o.out) && !std::filesystem::is_directory(o.out)) {
+    throw Error("ground: --out '" + o.out + "' exists and is not a folder");
+  }
+  const SdfMap map = o.input.load();
+  if (map.num_submaps() != 1) {
+    throw Error("ground: '" + o.input.map + "' has " + std::to_string(map.num_submaps()) +
+                " submaps; training-free grounding reads single-submap maps (higs_infer map)");
+  }
+  const std::string vl_path = o.vl_decoder.empty() ? default_weights_path("vl_decoder.pt") : o.vl_decoder;
+  VlField vl = sdf_map_vl_field(map, load_vl_decoder(vl_path), o.input.map, 0, o.input.allow_other_decoder);
+  vl->eval();
+  const synth::SemanticTable table;
+  const torch::Tensor text = table.text_embedding(o.text);
+
+  // Query points: the surface of the map (mesh vertices), where the VL field was mapped.
+  MarchingCubesConfig mc;
+  mc.voxel_size_m = o.surface_voxel_m;
+  mc.compute_normals = false;
+  const TriangleMesh mesh = extract_sdf_map_mesh(map, mc);
+  torch::Tensor points = mesh.vertices;
+  if (!points.defined() || points.size(0) == 0) throw Error("ground: the map '" + o.input.map + "' has no surface");
+  points = points.index({vl->observed(points)});
+  if (points.size(0) == 0) throw Error("ground: no surface point of '" + o.input.map + "' lies in its VL grid");
+  const torch::Tensor features = vl->features_no_grad(points);
+  const FreeGroundingResult r = ground_free(points, features, text, config);
+
+  make_dirs(o.out);
+  const std::filesystem::path out(o.out);
+  Json boxes = Json::array();
+  for (const auto& b : r.boxes) boxes.push_back(b.to_json());
+  Json result = {{"text", o.text},
+                 {"boxes", boxes},
+                 {"query_points", points.size(0)},
+                 {"map", o.input.map},
+                 {"vl_decoder", vl_path},
+                 {"config", config.to_json()}};
+  std::optional<GroundingPlotBox> truth;
+  if (!o.truth.empty()) {
+    truth = GroundingPlotBox{{o.truth[0], o.truth[1], o.truth[2]}, {o.truth[3], o.truth[4], o.truth[5]}};
+    if (!r.boxes.empty()) result["top1_iou"] = box_iou(r.boxes[0].min, r.boxes[0].max, truth->min, truth->max);
+  }
+  write_file_atomic((out / "boxes.json").string(), result.dump(2) + "\n");
+  std::vector<GroundingPlotBox> drawn;
+  for (size_t k = 0; k < std::min<size_t>(3, r.boxes.size()); ++k) drawn.push_back({r.boxes[k].min, r.boxes[k].max});
+  const auto s = r.scores.contiguous();
+  write_grounding_plot_png((out / "ground.png").string(), ground_points_vector(points),
+                           std::vector<float>(s.data_ptr<float>(), s.data_ptr<float>() + s.numel()), drawn, truth,
+                           {"\"" + o.text + "\"", 720});
+  write_effective_config(o.out, {{"ground", config.to_json()}, {"input", o.input.to_json()}});
+  if (r.boxes.empty()) {
+    std::printf("no box for \"%s\"\n", o.text.c_str());
+  } else {
+    const auto& b = r.boxes[0];
+    std::printf("\"%s\": box [%.2f %.2f %.2f  %.2f %.2f %.2f] score %.3f (%lld points)\n", o.text.c_str(), b.min.x(),
+                b.min.y(), b.min.z(), b.max.x(), b.max.y(), b.max.z(), b.score, static_cast<long long>(b.points));
+  }
+  spdlog::info("ground: {} boxes from {} surface points -> '{}'", r.boxes.size(), points.size(0), o.out);
+}
+
+}  // namespace
+
+void add_ground_command(CLI::App& app, AppState& state) {
+  auto o = std::make_shared<GroundOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "ground", "Find the object a text names in a map with a VL field (training-free); write boxes.json, ground.png");
+  cmd->footer(
+      "The text is embedded by the synthetic world's text side (the stand-in for CLIP's text\n"
+      "encoder). The map's surface (mesh vertices at --surface-voxel) is decoded by the VL field,\n"
+      "scored by cosine similarity, and points within ground.relative_margin of the best score are\n"
+      "grouped into objects by connected cells of ground.cluster_voxel_m (config section \"ground\").\n"
+      "boxes.json: {\"text\", \"boxes\": [{\"box\": [x0,y0,z0,x1,y1,z1], \"score\", \"points\"}, ...]}, best first.");
+  o->input.add_options(cmd, true);
+  cmd->add_option("--text", o->text, "Query, e.g. \"the red chair\"")->required();
+  cmd->add_option("--out", o->out, "Output folder")->required();
+  cmd->add_option("--vl-decoder", o->vl_decoder, "VL decoder weights (default: weights/vl_decoder.pt)");
+  cmd->add_option("--surface-voxel", o->surface_voxel_m, "Spacing of the surface query points in metres")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--truth", o->truth, "Ground-truth box x0 y0 z0 x1 y1 z1 (drawn green; IoU in boxes.json)")
+      ->expected(6);
+  cmd->callback([&state, o] { state.action = [&state, o] { run_ground(state, *o); }; });
+}
+
+}  // namespace higs::cli
