@@ -70,7 +70,7 @@ higs_add_test_executable(test_integration higs_cli
   SOURCES
     integration/align_cli_test.cpp integration/configs_test.cpp integration/export_cli_test.cpp integration/map_cli_test.cpp
     integration/render_cli_test.cpp integration/sdf_cli_test.cpp integration/slam_cli_test.cpp
-    integration/synth_cli_test.cpp
+    integration/synth_cli_test.cpp integration/vl_cli_test.cpp
   PLAIN
     integration/cli_test.cpp)
 add_dependencies(test_integration higs_infer higs_train_exe)

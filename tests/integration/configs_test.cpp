@@ -9,6 +9,7 @@
 #include "train/decoder/decoder_training.h"
 #include "train/decoder/vl_decoder_training.h"
 #include "train/encoder/encoder_training.h"
+#include "train/encoder/vl_encoder_training.h"
 
 namespace higs {
 namespace {
@@ -25,6 +26,9 @@ TEST(Configs, ShippedFilesLoadAndMatchTheDefaults) {
   const auto vld = VlDecoderTrainingConfig::from_json(section("train_vl_decoder.json", "train_vl_decoder"),
                                                       "train_vl_decoder");
   EXPECT_EQ(vld.to_json(), VlDecoderTrainingConfig{}.to_json());
+  const auto vle = VlEncoderTrainingConfig::from_json(section("train_vl_encoder.json", "train_vl_encoder"),
+                                                      "train_vl_encoder");
+  EXPECT_EQ(vle.to_json(), VlEncoderTrainingConfig{}.to_json());
   const auto enc = EncoderTrainingConfig::from_json(section("train_encoder.json", "train_encoder"), "train_encoder");
   EXPECT_EQ(enc.to_json(), EncoderTrainingConfig{}.to_json());
   const auto slam = SlamRunConfig::from_json(section("slam.json", "slam"), "slam");

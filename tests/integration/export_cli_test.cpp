@@ -1,12 +1,14 @@
 // higs_infer export end to end: a small map and decoder written here, the
 // exported modules loaded by Debian's Python torch and compared with the C++
-// model's values.
+// model's values (a map with a VL grid exported by the library directly).
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <sstream>
 
 #include "core/base/file_util.h"
+#include "core/map/map_file.h"
+#include "models/export/torchscript_export.h"
 #include "support/sdf_fixtures.h"
 #include "support/test_util.h"
 
@@ -214,6 +216,101 @@ TEST(ExportCli, RejectsAnotherDecoderAndMissingInputs) {
   r = test::run_command(test::bin("higs_infer") + " export --out " + w.dir + "/x.pt");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("--map"), std::string::npos) << r.output;
+}
+
+// Python side of a map with a VL grid: has_vl, then one row per point:
+// vl_observed (0/1) and the 768 values of vl; empty input keeps its width.
+constexpr const char* kVlMapScript = R"PY(
+import sys, torch
+m = torch.jit.load(sys.argv[1])
+assert m.has_vl, "has_vl is False"
+pts = torch.tensor([[float(v) for v in l.split()] for l in open(sys.argv[2]) if l.strip()],
+                   dtype=torch.float32)
+with torch.no_grad():
+    v = m.vl(pts)
+    o = m.vl_observed(pts)
+    f = m.vl_features(pts)
+    e = m.vl(torch.zeros(0, 3))
+assert tuple(f.shape) == (pts.shape[0], 128), f.shape
+assert tuple(e.shape) == (0, 768), e.shape
+rows = torch.cat([o.double().unsqueeze(1), v.double()], 1).tolist()
+with open(sys.argv[3], "w") as out:
+    for r in rows:
+        out.write(" ".join("%.9g" % x for x in r) + "\n")
+print("python: vl map ok", tuple(v.shape), int(o.sum()))
+)PY";
+
+// A random map with a VL grid as the mapper makes it (2 sparse levels x 64,
+// allocated around 8 seeds, submap frame), mapped with `decoder`.
+struct VlExportMap {
+  SdfMap map;
+  torch::Tensor seeds;
+};
+
+VlExportMap export_vl_map(VlDecoder& decoder) {
+  SdfMap map = test::random_map(true, test::tilted_pose(), 71);
+  const GridSpec& sdf = map.field()->grid()->spec();
+  GridSpec spec = sdf;
+  spec.levels = {{0.5, 64, true}, {0.1, 64, true}};
+  HierarchicalGrid grid(spec, GridInitConfig{"normal", 0.1, "normal", 0.1});
+  const auto lo = torch::tensor({sdf.bounds_min.x(), sdf.bounds_min.y(), sdf.bounds_min.z()});
+  const auto hi = torch::tensor({sdf.bounds_max.x(), sdf.bounds_max.y(), sdf.bounds_max.z()});
+  const auto seeds = (lo + torch::rand({8, 3}, torch::kFloat64) * (hi - lo)).to(torch::kFloat32);
+  grid->allocate_near(seeds, 0.05);
+  map.submaps[0].vl = grid;
+  map.vl_decoder_hash = module_content_hash(*decoder);
+  return {map, seeds};
+}
+
+// Python loads the export `pt` of `m.map` and its vl / vl_observed match
+// VlField at probes around the box and about the seeds.
+void check_python_vl_map(const std::string& dir, const std::string& pt, const VlExportMap& m,
+                         VlDecoder decoder) {
+  SdfMap map = m.map;
+  const Eigen::Matrix4d& T = map.field()->T_world_submap();
+  auto R = torch::empty({3, 3}), t = torch::empty({3});
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) R[i][j] = T(i, j);
+    t[i] = T(i, 3);
+  }
+  torch::manual_seed(73);
+  const auto around = m.seeds.repeat({25, 1}) + 0.05 * torch::randn({200, 3});
+  const auto pts = torch::cat({test::probe_points(map, 200, 72), torch::addmm(t, around, R.t())});
+  write_rows(dir + "/points.txt", pts);
+  write_file_atomic(dir + "/check.py", kVlMapScript);
+  const auto r = test::run_command(std::string(kPython) + " " + dir + "/check.py " + pt + " " + dir +
+                                   "/points.txt " + dir + "/python.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  VlField field(map.submaps[0].vl, decoder, T);
+  const auto vl = field->features_no_grad(pts);
+  const auto observed = field->observed(pts);
+  const auto rows = read_rows(dir + "/python.txt");
+  ASSERT_EQ(int64_t(rows.size()), pts.size(0));
+  double max_d = 0;
+  int64_t mismatched = 0, n_observed = 0;
+  for (int64_t i = 0; i < pts.size(0); ++i) {
+    ASSERT_EQ(rows[i].size(), 769u);
+    const bool o = observed[i].item<bool>();
+    mismatched += (rows[i][0] != 0.0) != o;
+    n_observed += o;
+    const auto v = vl[i].to(torch::kFloat64).contiguous();
+    const double* d = v.data_ptr<double>();
+    for (int64_t k = 0; k < 768; ++k) max_d = std::max(max_d, std::abs(rows[i][1 + k] - d[k]));
+  }
+  EXPECT_LT(max_d, 1e-5);
+  EXPECT_EQ(mismatched, 0);
+  EXPECT_GT(n_observed, 20);
+  EXPECT_LT(n_observed, pts.size(0) - 20);
+}
+
+// The library's export (no CLI) read by Python.
+TEST(ExportCli, PythonLoadsVlMapAndMatchesVlField) {
+  HIGS_REQUIRE_PYTHON_TORCH();
+  const std::string dir = test::temp_dir("export_vl");
+  VlDecoder decoder;
+  const VlExportMap m = export_vl_map(decoder);
+  export_sdf_map(m.map, dir + "/map.pt", decoder);
+  check_python_vl_map(dir, dir + "/map.pt", m, decoder);
 }
 
 }  // namespace

@@ -10,11 +10,14 @@
 // and the generator's referring expressions (spatial). Top-1 box IoU with the
 // ground-truth box >= 0.25 / 0.5 gives Acc@25 / Acc@50. Memory: raw =
 // points x (3 + 768) float32; ours = SDF + VL grids (features and index
-// tensors) + the query points (3 float32 each).
+// tensors) + the query points (3 float32 each). Each room is also mapped
+// SDF-only (--semantics off) on the same frames, so the cost of the joint
+// VL mapping is measured in the same run.
 #include <ATen/CPUGeneratorImpl.h>
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <map>
 
 #include "bench_util.h"
@@ -23,6 +26,7 @@
 #include "models/grounding/free_grounding.h"
 #include "slam/mapping/sdf_map_run.h"
 #include "slam/semantics/feature_lifting.h"
+#include "slam/semantics/vl_encoder_init.h"
 
 namespace {
 
@@ -90,19 +94,23 @@ int main(int argc, char** argv) {
     mc.mapping.epochs = epochs;
     mc.mapping.vl.semantics = "on";
     const auto encoders = load_sdf_encoders(cli::sdf_encoder_dir_or_shipped("", 2), 2);
+    const auto vl_encoders =
+        load_vl_encoders(std::filesystem::path(cli::default_weights_path("vl_decoder.pt")).parent_path().string(), 2);
     const synth::SemanticTable table;
     const FreeGroundingConfig gc;
     std::map<std::string, std::map<std::string, Tally>> tally;  // input -> type -> tally
-    double raw_mb = 0, ours_mb = 0;
+    double raw_mb = 0, ours_mb = 0, joint_s = 0, sdf_only_s = 0;
     Json rooms = Json::array();
     for (uint64_t seed : seeds) {
       SynthDatasetConfig sc;
       sc.seed = seed;
       sc.frames = frames;
       const SynthDataset ds(sc);
-      // Raw cloud: every mask pixel with depth, pooled at voxel_m.
+      // Raw cloud: up to 1500 pixels with depth per mask and frame (dense at
+      // 5 cm), pooled at voxel_m per frame, then across frames (a mean of
+      // per-frame means, so one frame's full-resolution cloud at most is in memory).
       FeatureLiftingConfig all = mc.mapping.vl.lifting;
-      all.points_per_mask = 1 << 30;
+      all.points_per_mask = 1500;
       auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
       std::vector<torch::Tensor> pts, feats;
       for (int64_t i = 0; i < ds.size(); ++i) {
@@ -110,16 +118,19 @@ int main(int argc, char** argv) {
         const LiftedFeatures l = lift_frame_features(f, f.T_world_sensor, all, gen);
         pts.push_back(l.points);
         feats.push_back(l.features.index_select(0, l.feature_row));
-        // Pool per frame first so the full-resolution cloud never sits in memory.
         auto [p, q] = voxel_downsample_features(pts.back(), feats.back(), voxel_m);
         pts.back() = p;
         feats.back() = q;
       }
       auto [raw_points, raw_features] = voxel_downsample_features(torch::cat(pts), torch::cat(feats), voxel_m);
       // Ours: map the room (SDF + VL), decode at the same points.
-      const auto t0 = bench::Clock::now();
-      SdfMapRunResult r = run_sdf_mapping(ds, decoder, mc, encoders, vl_decoder);
-      const double map_s = bench::seconds_since(t0);
+      SdfMapRunResult r = run_sdf_mapping(ds, decoder, mc, encoders, vl_decoder, vl_encoders);
+      const double map_s = r.mapping.timings.total_s;
+      SdfMapRunConfig sdf_only = mc;
+      sdf_only.mapping.vl.semantics = "off";
+      const double sdf_s = run_sdf_mapping(ds, decoder, sdf_only, encoders).mapping.timings.total_s;
+      joint_s += map_s;
+      sdf_only_s += sdf_s;
       VlField vl(r.mapping.vl_grid, r.mapping.vl_decoder);
       const auto our_features = vl->features_no_grad(raw_points);
       const double raw_bytes = double(raw_points.size(0)) * (3 + 768) * 4;
@@ -148,12 +159,14 @@ int main(int argc, char** argv) {
                        {"query_points", raw_points.size(0)},
                        {"raw_mb", raw_bytes / 1e6},
                        {"ours_mb", our_bytes / 1e6},
-                       {"map_time_s", map_s},
+                       {"joint_mapping_s", map_s},
+                       {"sdf_only_mapping_s", sdf_s},
                        {"vl_mean_cos_sim", r.metrics["vl"]["mean_cos_sim"]},
                        {"results", rt}});
-      std::printf("room %llu: %lld query points, raw %.1f MB, ours %.2f MB, %zu queries, mapping %.1f s\n",
+      std::printf("room %llu: %lld query points, raw %.1f MB, ours %.2f MB, %zu queries, mapping %.1f s "
+                  "(SDF only %.1f s), VL cos-sim %.3f\n",
                   static_cast<unsigned long long>(seed), static_cast<long long>(raw_points.size(0)), raw_bytes / 1e6,
-                  our_bytes / 1e6, queries.size(), map_s);
+                  our_bytes / 1e6, queries.size(), map_s, sdf_s, r.metrics["vl"]["mean_cos_sim"].get<double>());
       std::fflush(stdout);
     }
     const double nr = double(seeds.size());
@@ -168,6 +181,8 @@ int main(int argc, char** argv) {
       }
     }
     std::printf("memory ratio ours / raw: 1/%.1f\n", raw_mb / ours_mb);
+    std::printf("mapping time per room: joint SDF + VL %.1f s, SDF only %.1f s (ratio %.2f)\n", joint_s / nr,
+                sdf_only_s / nr, joint_s / sdf_only_s);
     if (!bo.json_file.empty()) {
       bench::write_json(bo.json_file, {{"bench", "bench_grounding_free"},
                                        {"seeds", seeds},
@@ -178,6 +193,8 @@ int main(int argc, char** argv) {
                                        {"results", results},
                                        {"raw_mb_per_room", raw_mb / nr},
                                        {"ours_mb_per_room", ours_mb / nr},
+                                       {"joint_mapping_s_per_room", joint_s / nr},
+                                       {"sdf_only_mapping_s_per_room", sdf_only_s / nr},
                                        {"rooms", rooms}});
     }
     return 0;

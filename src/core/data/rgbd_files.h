@@ -2,6 +2,13 @@
 // image) per frame: the constructor of each format builds the frame index
 // (file names, validated poses, timestamps); frame(i) decodes the images
 // lazily, so a long sequence never sits in memory.
+//
+// External vision-language features (every RGB-D format): when the dataset
+// root holds the folders instance/ and features/, frame i (in the loader's
+// frame order, after any stride) also reads instance/NNNNNN.png (16-bit,
+// value = mask row + 16, 15 = no mask) and features/NNNNNN.bin (the
+// HIGSFEAT table of synth_folder.h, one row per mask), NNNNNN = i with six
+// digits: the way users bring their own SAM masks + CLIP features.
 #pragma once
 #include <string>
 #include <vector>
@@ -44,6 +51,7 @@ class RgbdFileDataset : public Dataset {
   std::vector<RgbdFileEntry> entries_;
   GroundTruth gt_;
   bool has_poses_ = false;
+  std::string features_root_;  // "" = no external features
 };
 
 }  // namespace higs

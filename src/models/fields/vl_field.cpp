@@ -3,6 +3,8 @@
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
 
+#include <ATen/CPUGeneratorImpl.h>
+
 namespace higs {
 
 VlFieldImpl::VlFieldImpl(HierarchicalGrid grid, VlDecoder decoder, const Eigen::Matrix4d& T_world_submap)
@@ -73,6 +75,27 @@ torch::Tensor level_cells_allocated(const HierarchicalGrid& grid, int level, con
     all &= index.reshape({-1}).index_select(0, flat) >= 0;
   }
   return all;
+}
+
+torch::Tensor vl_pca_colors(VlField& field, const torch::Tensor& points_world, int64_t pca_points) {
+  check_tensor(points_world, "points", {-1, 3}, torch::kFloat32);
+  const int64_t n = points_world.size(0);
+  if (n == 0) return torch::zeros({0, 3}, torch::kUInt8);
+  const auto f = field->features_no_grad(points_world).to(torch::kFloat64);
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(0);
+  const auto subset = n > pca_points ? torch::randperm(n, gen).slice(0, 0, pca_points) : torch::arange(n);
+  const auto s = f.index_select(0, subset);
+  const auto mean = s.mean(0, true);
+  // Principal axes: eigenvectors of the covariance, largest first.
+  const auto cov = (s - mean).t().matmul(s - mean) / double(std::max<int64_t>(1, s.size(0) - 1));
+  const auto eig = at::linalg_eigh(cov);
+  const auto axes = std::get<1>(eig).flip({1}).slice(1, 0, 3);
+  const auto proj = (f - mean).matmul(axes);  // [N,3]
+  const auto ps = proj.index_select(0, subset);
+  const auto lo = std::get<0>(ps.kthvalue(std::max<int64_t>(1, int64_t(0.02 * double(ps.size(0)))), 0));
+  const auto hi = std::get<0>(ps.kthvalue(std::max<int64_t>(1, int64_t(0.98 * double(ps.size(0)))), 0));
+  const auto t = ((proj - lo) / (hi - lo).clamp_min(1e-9)).clamp(0, 1);
+  return (t * 255).round().to(torch::kUInt8).contiguous();
 }
 
 }  // namespace higs

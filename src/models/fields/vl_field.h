@@ -51,4 +51,10 @@ TORCH_MODULE(VlField);
 torch::Tensor level_cells_allocated(const HierarchicalGrid& grid, int level,
                                     const torch::Tensor& points);
 
+// Colours of `points` from the first three principal components of the
+// decoded, unit VL features (the paper's Fig. 1 picture): PCA over a seeded
+// subset of at most `pca_points` points, every component scaled from its
+// 2nd-98th percentile to [0, 255]. points [N,3] world -> [N,3] uint8.
+torch::Tensor vl_pca_colors(VlField& field, const torch::Tensor& points_world, int64_t pca_points = 20000);
+
 }  // namespace higs

@@ -65,7 +65,10 @@ void FreeGroundingConfig::validate(const std::string& path) const {
 }
 
 Json GroundedBox::to_json() const {
-  return {{"box", {min.x(), min.y(), min.z(), max.x(), max.y(), max.z()}}, {"score", score}, {"points", points}};
+  return {{"box", {min.x(), min.y(), min.z(), max.x(), max.y(), max.z()}},
+          {"score", score},
+          {"mass", mass},
+          {"points", points}};
 }
 
 torch::Tensor cell_components(const torch::Tensor& points, double voxel_m) {
@@ -141,7 +144,8 @@ FreeGroundingResult ground_free(const torch::Tensor& points, const torch::Tensor
   out.scores = fn.matmul(tn).contiguous();
   if (points.size(0) == 0) return out;
   const double best = out.scores.max().item<double>();
-  const auto keep = ((out.scores >= best - c.relative_margin) & (out.scores >= c.min_score)).nonzero().squeeze(1);
+  const double threshold = std::max(best - c.relative_margin, c.min_score);
+  const auto keep = (out.scores >= threshold).nonzero().squeeze(1);
   if (keep.size(0) == 0) return out;
   const auto kp = points.index_select(0, keep).contiguous();
   const auto ks = out.scores.index_select(0, keep).contiguous();
@@ -161,6 +165,7 @@ FreeGroundingResult ground_free(const torch::Tensor& points, const torch::Tensor
     b.min = b.min.cwiseMin(q);
     b.max = b.max.cwiseMax(q);
     b.score += s[i];
+    b.mass += s[i] - threshold;
     b.points += 1;
   }
   // Components below min_points are noise, unless nothing else is left.
@@ -172,7 +177,7 @@ FreeGroundingResult ground_free(const torch::Tensor& points, const torch::Tensor
     }
   }
   std::sort(out.boxes.begin(), out.boxes.end(), [](const GroundedBox& a, const GroundedBox& b) {
-    return a.score != b.score ? a.score > b.score : a.points > b.points;
+    return a.mass != b.mass ? a.mass > b.mass : a.points > b.points;
   });
   if (int(out.boxes.size()) > c.max_boxes) out.boxes.resize(size_t(c.max_boxes));
   return out;

@@ -5,7 +5,10 @@
 // relative_margin of the best score (and above min_score) are grouped into
 // objects by connected components of their occupied cells on a lattice of
 // cluster_voxel_m (26-neighbourhood, hashed integer coordinates), and every
-// object becomes an axis-aligned box ranked by the mean score of its points.
+// object becomes an axis-aligned box. Boxes are ranked by their score mass,
+// the sum over their points of (score - threshold): ranking by the mean
+// score alone lets a few stray points (a table leg seen from one side)
+// outrank the object they belong to.
 #pragma once
 #include <torch/types.h>
 
@@ -33,8 +36,9 @@ struct GroundedBox {
   Eigen::Vector3d min = Eigen::Vector3d::Zero();
   Eigen::Vector3d max = Eigen::Vector3d::Zero();
   double score = 0;     // mean cosine similarity of its points
+  double mass = 0;      // sum of (score - threshold) over its points: the ranking key
   int64_t points = 0;
-  Json to_json() const;  // {"box": [x0,y0,z0,x1,y1,z1], "score", "points"}
+  Json to_json() const;  // {"box": [x0,y0,z0,x1,y1,z1], "score", "mass", "points"}
 };
 
 struct FreeGroundingResult {

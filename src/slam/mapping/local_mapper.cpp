@@ -10,6 +10,7 @@
 #include "core/base/clock.h"
 #include "slam/sdf/observed_grid.h"
 #include "slam/mapping/sdf_encoder_init.h"
+#include "slam/semantics/vl_encoder_init.h"
 #include "slam/semantics/vl_loss.h"
 
 namespace higs {
@@ -163,16 +164,32 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
     for (int l = 0; l < spec.num_levels(); ++l) grid->set_level(l, features[l]);
     out.timings.encoder_s = seconds_since(t0);
   }
+  if (map_vl && c.initialisation == "full") {
+    // The VL grid's levels from the VL encoders, from every lifted point (Sec. 3.2).
+    if (vl.encoders.empty()) {
+      throw Error("map_local: initialisation \"full\" with semantics needs the VL encoders "
+                  "(weights/vl_encoder_l*.pt; or --init no-e)");
+    }
+    t0 = Clock::now();
+    torch::NoGradGuard no_grad;
+    std::vector<VlEncoder> enc = vl.encoders;
+    const VlEncoding e = encode_vl_levels(out.vl_grid, vl_decoder, enc, vl.features->points(), vl.features->targets());
+    for (int l = 0; l < out.vl_grid->num_levels(); ++l) out.vl_grid->set_level(l, e.features[size_t(l)], out.vl_grid->level_index(l));
+    out.timings.encoder_s += seconds_since(t0);
+  }
   SdfField field(grid, decoder);
   if (on_epoch) on_epoch(0, field);
+  if (map_vl && vl.on_epoch) vl.on_epoch(0, out.vl_grid, vl_decoder);
 
   const SdfPredictor predict = [&](const torch::Tensor& p) { return decoder->forward(grid->query(p)); };
   SdfFitHooks hooks;
   hooks.before_epoch = [&](int epoch) {
     for (int l = 1; l < spec.num_levels(); ++l) grid->set_level_enabled(l, epoch >= c.coarse_only_epochs);
   };
-  if (on_epoch) {
+  if (on_epoch || (map_vl && vl.on_epoch)) {
     hooks.after_epoch = [&](int done) {
+      if (map_vl && vl.on_epoch) vl.on_epoch(done, out.vl_grid, vl_decoder);
+      if (!on_epoch) return;
       std::vector<bool> was(spec.num_levels());
       for (int l = 0; l < spec.num_levels(); ++l) was[l] = grid->level_enabled(l), grid->set_level_enabled(l, true);
       on_epoch(done, field);

@@ -17,6 +17,7 @@
 #include "models/encoders/sdf_encoder.h"
 #include "models/fields/sdf_field.h"
 #include "models/decoders/vl_decoder.h"
+#include "models/encoders/vl_encoder.h"
 #include "slam/mapping/grid_builder.h"
 #include "slam/semantics/feature_bank.h"
 #include "slam/semantics/vl_mapping.h"
@@ -66,9 +67,14 @@ struct LocalMappingResult : SdfFitHistory {
 
 // The lifted points of the bank's frames (same frame order) and the
 // pre-trained VL decoder: map_local then maps the VL field jointly.
+// initialisation "full" also needs one VL encoder per VL level.
 struct VlMappingInput {
   const FeatureBank* features = nullptr;
   VlDecoder decoder{nullptr};
+  std::vector<VlEncoder> encoders;
+  // Called after initialisation (0) and after every epoch with the VL grid
+  // and decoder as they stand (e.g. to score the field against epochs).
+  std::function<void(int epochs_done, const HierarchicalGrid& vl_grid, VlDecoder& decoder)> on_epoch;
 };
 
 // Cost of one batch of samples for a grid in the world frame and a decoder:

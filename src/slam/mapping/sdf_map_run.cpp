@@ -60,7 +60,8 @@ std::map<int, std::string> instance_category_names(const Dataset& ds) {
 }
 
 SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const SdfMapRunConfig& c,
-                                std::vector<SdfEncoder> encoders, VlDecoder vl_decoder) {
+                                std::vector<SdfEncoder> encoders, VlDecoder vl_decoder,
+                                std::vector<VlEncoder> vl_encoders) {
   c.validate("map");
   const auto t_start = Clock::now();
   SdfMapRunResult out;
@@ -100,7 +101,7 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
 
   t0 = Clock::now();
   VlMappingInput vl_input;
-  if (use_vl) vl_input = {&features, vl_decoder};
+  if (use_vl) vl_input = {&features, vl_decoder, std::move(vl_encoders), {}};
   out.mapping = map_local(bank, decoder, c.mapping, std::move(encoders), {}, vl_input);
   breakdown["mapping"] = seconds_since(t0);
   out.map = SdfMap::single(out.mapping.field, out.mapping.observed);

@@ -54,11 +54,13 @@ struct SdfMapRunResult {
 // Joint VL mapping (mapping.vl.semantics "auto" with features in the frames,
 // or "on") needs vl_decoder; the map then holds grid "vl" and the metrics
 // "vl": the mean cosine similarity of the decoded field at held-out lifted
-// points, overall and per category.
+// points, overall and per category. vl_encoders: one per VL level, used
+// when mapping.initialisation = "full".
 SdfMapRunResult run_sdf_mapping(const Dataset& dataset, SdfDecoder decoder,
                                 const SdfMapRunConfig& config,
                                 std::vector<SdfEncoder> encoders = {},
-                                VlDecoder vl_decoder = VlDecoder(nullptr));
+                                VlDecoder vl_decoder = VlDecoder(nullptr),
+                                std::vector<VlEncoder> vl_encoders = {});
 
 // Category names of dataset instance ids for the per-category VL metrics:
 // the ground-truth objects' categories, and the synthetic world's background

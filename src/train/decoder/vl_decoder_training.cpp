@@ -10,55 +10,24 @@
 #include "core/base/clock.h"
 #include "core/base/error.h"
 #include "core/base/progress.h"
-#include "core/data/synth_dataset.h"
 #include "slam/semantics/feature_bank.h"
 #include "slam/semantics/vl_loss.h"
 #include "slam/semantics/vl_mapping.h"
 #include "train/common/checkpoint_file.h"
+#include "train/common/vl_training_rooms.h"
 
 namespace higs {
 namespace {
 
-struct VlTrainRoom {
-  uint64_t seed = 0;
-  std::unique_ptr<FeatureBank> bank;
-  HierarchicalGrid grid{nullptr};
-};
-
-// Renders the rooms of one chunk with their features, lifts them and
-// allocates each room's VL grid around its lifted points.
-std::vector<VlTrainRoom> vlt_render_rooms(const VlDecoderTrainingConfig& c, const std::vector<uint64_t>& seeds) {
-  std::vector<VlTrainRoom> rooms;
-  Progress progress("render VL rooms", int64_t(seeds.size()));
-  for (uint64_t seed : seeds) {
-    SynthDatasetConfig sc = c.synth;
-    sc.seed = seed;
-    sc.frames = c.frames_per_scene;
-    sc.features = true;
-    sc.utterances = false;
-    sc.render.width = c.width;
-    sc.render.height = c.height;
-    const SynthDataset ds(sc);
-    VlTrainRoom r;
-    r.seed = seed;
-    r.bank = std::make_unique<FeatureBank>(c.holdout_fraction, c.seed + seed);
-    auto gen = at::make_generator<at::CPUGeneratorImpl>(c.seed * 7919 + seed);
-    for (int64_t i = 0; i < ds.size(); ++i) {
-      const Frame f = ds.frame(i);
-      r.bank->add_frame(lift_frame_features(f, f.T_world_sensor, c.lifting, gen));
-    }
-    if (r.bank->num_points() == 0) {
-      throw Error("VL decoder training: room seed " + std::to_string(seed) + " has no lifted points");
-    }
-    VlMappingConfig vc;
-    vc.levels = c.grid.levels;
-    vc.allocation_distance_m = c.allocation_distance_m;
-    vc.init = c.init;
-    r.grid = build_vl_grid(build_grid_spec(r.bank->points(), c.grid), r.bank->points(), vc);
-    rooms.push_back(std::move(r));
-    progress.advance();
-  }
-  return rooms;
+std::vector<VlTrainingRoom> vlt_render_rooms(const VlDecoderTrainingConfig& c, const std::vector<uint64_t>& seeds) {
+  VlRoomSettings settings;
+  settings.lifting = c.lifting;
+  settings.grid = c.grid;
+  settings.allocation_distance_m = c.allocation_distance_m;
+  settings.init = c.init;
+  settings.holdout_fraction = c.holdout_fraction;
+  settings.seed = c.seed;
+  return render_vl_training_rooms(c, seeds, settings, "VL decoder training");
 }
 
 void vlt_save_checkpoint(const std::string& path, int chunks_done, VlDecoder& decoder, torch::optim::Adam& opt,
@@ -102,7 +71,7 @@ int vlt_load_checkpoint(const std::string& path, VlDecoder& decoder, torch::opti
 }
 
 // Mean cosine similarity of the decoded grids at every room's held-out points.
-double vlt_held_out_cos(std::vector<VlTrainRoom>& rooms, VlDecoder& decoder) {
+double vlt_held_out_cos(std::vector<VlTrainingRoom>& rooms, VlDecoder& decoder) {
   torch::NoGradGuard no_grad;
   double sum = 0;
   int64_t n = 0;
@@ -217,7 +186,7 @@ VlDecoderTrainingResult train_vl_decoder(const VlDecoderTrainingConfig& c, const
     const std::vector<uint64_t> chunk_seeds(seeds.begin() + long(first),
                                             seeds.begin() + long(std::min(seeds.size(), first + size_t(c.scenes_per_chunk))));
     auto t0 = Clock::now();
-    std::vector<VlTrainRoom> rooms = vlt_render_rooms(c, chunk_seeds);
+    std::vector<VlTrainingRoom> rooms = vlt_render_rooms(c, chunk_seeds);
     res.data_time_s += seconds_since(t0);
 
     t0 = Clock::now();

@@ -4,9 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <filesystem>
 
 #include "support/dataset_fixtures.h"
 #include "core/data/dataset_util.h"
+#include "core/data/synth_folder.h"
+#include "core/io/image_io.h"
 #include "support/test_util.h"
 
 namespace higs {
@@ -64,6 +67,30 @@ TEST(Tum, AssociatesColourAndInterpolatesGroundTruth) {
   EXPECT_LT((f0.T_world_sensor.topLeftCorner<3, 3>() - q.toRotationMatrix()).cwiseAbs().maxCoeff(), 1e-6);
   EXPECT_LT((f0.T_world_sensor.topRightCorner<3, 1>() - t).cwiseAbs().maxCoeff(), 1e-6);
   ASSERT_NE(ds.ground_truth(), nullptr);
+}
+
+// External VL features (rgbd_files.h): instance/NNNNNN.png + features/NNNNNN.bin
+// in the frame order, read by every RGB-D loader; a table too short for its
+// masks is an error naming both files and the frame.
+TEST(Tum, ReadsExternalFeatureFilesBesideTheFrames) {
+  const auto dir = write_tum_fixture("tum_features");
+  std::filesystem::create_directories(dir + "/instance");
+  std::filesystem::create_directories(dir + "/features");
+  for (int i = 0; i < 3; ++i) {
+    char stem[16];
+    std::snprintf(stem, sizeof(stem), "%06d", i);
+    auto inst = torch::full({12, 16}, -1, torch::kInt32);
+    inst.slice(1, 0, 8).fill_(0);
+    inst.slice(1, 8).fill_(i == 2 ? 2 : 1);  // frame 2 names a row its table lacks
+    write_instance_png(dir + "/instance/" + stem + ".png", inst);
+    write_feature_table(dir + "/features/" + stem + ".bin", torch::arange(2 * 5, torch::kFloat32).reshape({2, 5}) + i);
+  }
+  TumDataset ds(dir);
+  const Frame f = ds.frame(1);
+  ASSERT_TRUE(f.instance.defined());
+  EXPECT_EQ(f.instance[0][9].item<int>(), 1);
+  EXPECT_TRUE(torch::equal(f.instance_features, torch::arange(10, torch::kFloat32).reshape({2, 5}) + 1));
+  test::expect_error([&] { ds.frame(2); }, {"frame 2", "000002.png", "000002.bin", "2 rows"});
 }
 
 TEST(Tum, DefaultIntrinsicsFollowTheFreiburgName) {

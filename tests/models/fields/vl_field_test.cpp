@@ -70,6 +70,21 @@ TEST(VlField, DecodesInTheWorldFrameAndKnowsWhereItWasMapped) {
   EXPECT_FALSE(vl->observed(far).any().item<bool>());
 }
 
+TEST(VlField, PcaColoursSeparateDifferentFeaturesAndSpanTheRange) {
+  const SdfMap m = test::random_map(false, Eigen::Matrix4d::Identity(), 9);
+  SdfField f = m.field();
+  torch::manual_seed(4);
+  const auto pts = torch::rand({400, 3}) * 0.8f;
+  VlField vl(allocated_vl_grid(f->grid()->spec(), pts), VlDecoder());
+  const auto c = vl_pca_colors(vl, pts, 300);
+  ASSERT_EQ(c.sizes(), (std::vector<int64_t>{400, 3}));
+  EXPECT_EQ(c.scalar_type(), torch::kUInt8);
+  // Each channel uses most of [0, 255] (2-98 % percentile scaling).
+  const auto cf = c.to(torch::kFloat32);
+  EXPECT_GT((std::get<0>(cf.max(0)) - std::get<0>(cf.min(0))).min().item<double>(), 200.0);
+  EXPECT_EQ(vl_pca_colors(vl, torch::zeros({0, 3})).size(0), 0);
+}
+
 TEST(VlField, MapsKeepTheirVlGridsThroughTheFileAndRefuseAnotherDecoder) {
   SdfMap m = test::random_map(false, Eigen::Matrix4d::Identity(), 5);
   SdfField f = m.field();

@@ -114,7 +114,8 @@ void add_ground_command(CLI::App& app, AppState& state) {
       "The text is embedded by the synthetic world's text side (the stand-in for CLIP's text\n"
       "encoder). The map's surface (mesh vertices at --surface-voxel) is decoded by the VL field,\n"
       "scored by cosine similarity, and points within ground.relative_margin of the best score are\n"
-      "grouped into objects by connected cells of ground.cluster_voxel_m (config section \"ground\").\n"
+      "grouped into objects by connected cells of ground.cluster_voxel_m (config section \"ground\"),\n"
+      "ranked by score mass (sum of score - threshold over their points).\n"
       "boxes.json: {\"text\", \"boxes\": [{\"box\": [x0,y0,z0,x1,y1,z1], \"score\", \"points\"}, ...]}, best first.");
   o->input.add_options(cmd, true);
   cmd->add_option("--text", o->text, "Query, e.g. \"the red chair\"")->required();

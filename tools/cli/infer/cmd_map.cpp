@@ -22,6 +22,7 @@
 #include "models/decoders/vl_decoder.h"
 #include "slam/mapping/sdf_map_run.h"
 #include "slam/semantics/feature_lifting.h"
+#include "slam/semantics/vl_encoder_init.h"
 
 namespace higs::cli {
 namespace {
@@ -69,15 +70,22 @@ Json run_map(const AppState& state, const MapOptions& o) {
   // The VL decoder only when the field will be mapped: "on", or "auto" with
   // features in the first frame.
   VlDecoder vl_decoder{nullptr};
+  std::vector<VlEncoder> vl_encoders;
   std::string vl_decoder_path;
   const std::string sem = config.mapping.vl.semantics;
   if (sem == "on" || (sem == "auto" && ds->size() > 0 && frame_has_features(ds->frame(0)))) {
     vl_decoder_path = o.vl_decoder.empty() ? default_weights_path("vl_decoder.pt") : o.vl_decoder;
     vl_decoder = load_vl_decoder(vl_decoder_path);
+    if (config.mapping.initialisation == "full") {
+      const std::string dir = o.encoder_dir.empty()
+                                  ? std::filesystem::path(default_weights_path("vl_decoder.pt")).parent_path().string()
+                                  : o.encoder_dir;
+      vl_encoders = load_vl_encoders(dir, config.mapping.vl.levels.size());
+    }
     spdlog::info("map: the frames carry VL features; mapping the VL field with '{}' (--semantics off skips it)",
                  vl_decoder_path);
   }
-  SdfMapRunResult r = run_sdf_mapping(*ds, decoder, config, encoders, vl_decoder);
+  SdfMapRunResult r = run_sdf_mapping(*ds, decoder, config, encoders, vl_decoder, vl_encoders);
 
   // Outputs: map, mesh, metrics, effective config.
   const auto t0 = std::chrono::steady_clock::now();
@@ -158,7 +166,8 @@ void add_map_command(CLI::App& app, AppState& state) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--init", o->init, "Initialisation: full (encoders), no-e (random features), no-ed (also a new decoder); default: config")
       ->check(CLI::IsMember({"full", "no-e", "no-ed"}));
-  cmd->add_option("--encoders", o->encoder_dir, "Folder of sdf_encoder_l<k>.pt (default: weights/)");
+  cmd->add_option("--encoders", o->encoder_dir,
+                  "Folder of sdf_encoder_l<k>.pt (and vl_encoder_l<k>.pt with semantics; default: weights/)");
   cmd->add_option("--semantics", o->semantics,
                   "VL field: auto (when the frames carry features), on (require them), off; default: config")
       ->check(CLI::IsMember({"auto", "on", "off"}));

@@ -6,6 +6,8 @@
 #include "cli/common/app.h"
 #include "cli/common/sdf_map_input.h"
 #include "core/io/ply_io.h"
+#include "cli/common/weights.h"
+#include "models/decoders/vl_decoder.h"
 #include "models/fields/sdf_map_mesh.h"
 
 namespace higs::cli {
@@ -18,6 +20,8 @@ struct MeshOptions {
   SdfMapInput input;
   std::string out;
   double voxel_m = kDefaultMeshVoxelM;
+  std::string color = "none";  // "none" or "vl-pca"
+  std::string vl_decoder;      // "" = weights/vl_decoder.pt
 };
 
 void run_mesh(const AppState& state, const MeshOptions& o, bool voxel_set) {
@@ -29,9 +33,16 @@ void run_mesh(const AppState& state, const MeshOptions& o, bool voxel_set) {
   config.validate("mesh");
 
   const SdfMap map = o.input.load();
-  const TriangleMesh mesh = extract_sdf_map_mesh(map, config);
+  VlField vl{nullptr};
+  if (o.color == "vl-pca") {  // check the VL field before the (long) meshing
+    const std::string vl_path = o.vl_decoder.empty() ? default_weights_path("vl_decoder.pt") : o.vl_decoder;
+    vl = sdf_map_vl_field(map, load_vl_decoder(vl_path), o.input.map, 0, o.input.allow_other_decoder);
+    vl->eval();
+  }
+  TriangleMesh mesh = extract_sdf_map_mesh(map, config);
+  if (vl && mesh.num_vertices() > 0) mesh.colors = vl_pca_colors(vl, mesh.vertices);
   write_ply(o.out, mesh);
-  write_effective_config(o.out, Json{{"mesh", config.to_json()}, {"input", o.input.to_json()}});
+  write_effective_config(o.out, Json{{"mesh", config.to_json()}, {"input", o.input.to_json()}, {"color", o.color}});
   spdlog::info("mesh: {} vertices, {} faces at {} m -> '{}'", mesh.num_vertices(),
                mesh.num_faces(), config.voxel_size_m, o.out);
 }
@@ -53,6 +64,11 @@ void add_mesh_command(CLI::App& app, AppState& state) {
   cmd->add_option("--voxel", o->voxel_m, "Marching-cubes lattice spacing in metres")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd->add_option("--color", o->color,
+                  "Vertex colours: none, or vl-pca (first 3 principal components of the decoded VL features)")
+      ->check(CLI::IsMember({"none", "vl-pca"}))
+      ->capture_default_str();
+  cmd->add_option("--vl-decoder", o->vl_decoder, "VL decoder for --color vl-pca (default: weights/vl_decoder.pt)");
   cmd->callback([&state, o, cmd] {
     const bool voxel_set = cmd->count("--voxel") > 0;
     state.action = [&state, o, voxel_set] { run_mesh(state, *o, voxel_set); };

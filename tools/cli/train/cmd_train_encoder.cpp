@@ -1,7 +1,8 @@
-// higs_train encoder --feature sdf: pre-trains one SDF initialisation encoder
-// per grid level through the frozen pre-trained decoder
-// (train/encoder_training.h) and writes sdf_encoder_l<k>.pt (k = 1 coarsest)
-// plus a JSON sidecar for each.
+// higs_train encoder --feature sdf|vl: pre-trains one initialisation encoder
+// per grid level through the frozen pre-trained decoder (SDF:
+// train/encoder/encoder_training.h; VL: train/encoder/vl_encoder_training.h)
+// and writes sdf_encoder_l<k>.pt / vl_encoder_l<k>.pt (k = 1 coarsest) plus a
+// JSON sidecar for each.
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -13,7 +14,9 @@
 #include "core/base/error.h"
 #include "core/base/file_util.h"
 #include "core/map/map_file.h"
+#include "slam/semantics/vl_encoder_init.h"
 #include "train/encoder/encoder_training.h"
+#include "train/encoder/vl_encoder_training.h"
 
 namespace higs::cli {
 namespace {
@@ -26,11 +29,49 @@ struct TrainEncoderOptions {
   bool resume = false;
 };
 
-void run_train_encoder(const AppState& state, const TrainEncoderOptions& o) {
-  if (o.feature != "sdf") {
-    throw Error("higs_train encoder: --feature '" + o.feature + "' is not trained by this command; "
-                "use --feature sdf");
+void run_train_vl_encoder(const AppState& state, const TrainEncoderOptions& o) {
+  const Json doc = resolve_config(state.opts, {"train_vl_encoder"});
+  VlEncoderTrainingConfig config = VlEncoderTrainingConfig::from_json(
+      doc.value("train_vl_encoder", Json::object()), "train_vl_encoder");
+  if (o.epochs >= 0) config.epochs = o.epochs;
+  config.validate("train_vl_encoder");
+  const std::string decoder_path = o.decoder.empty() ? default_weights_path("vl_decoder.pt") : o.decoder;
+  VlDecoder decoder = load_vl_decoder(decoder_path);
+  make_dirs(o.out_dir);
+  const std::filesystem::path dir(o.out_dir);
+  const VlEncoderTrainingResult r = train_vl_encoders(config, decoder, (dir / "vl_encoder.ckpt").string(), o.resume);
+  for (size_t l = 0; l < r.encoders.size(); ++l) {
+    const std::string path = (dir / vl_encoder_file_name(l)).string();
+    VlEncoder encoder = r.encoders[l];
+    save_vl_encoder(path, encoder);
+    Json sidecar = sidecar_header("vl_encoder_l" + std::to_string(l + 1), path);
+    sidecar.update({
+        {"level", l},
+        {"decoder", {{"file", recorded_path(decoder_path)}, {"content_hash", module_content_hash(*decoder)}}},
+        {"data", {{"kind", "synthetic rooms with simulated per-mask VL features (core/synth/semantics.h)"},
+                  {"train_seeds", config.seeds_json()},
+                  {"evaluation_seeds", "0..99 (never used for training)"},
+                  {"frames_per_scene", config.frames_per_scene},
+                  {"image", std::to_string(config.width) + "x" + std::to_string(config.height)}}},
+        {"config", config.to_json()},
+        {"final_metrics", {{"epochs", r.epochs_done},
+                           {"loss", r.epoch_loss.empty() ? Json(nullptr) : Json(r.epoch_loss.back())},
+                           {"held_out_cos_sim_both_levels", r.held_out_cos},
+                           {"held_out_cos_sim_zero_features", r.zero_cos}}},
+        {"loss_history", r.epoch_loss},
+        {"resumed_from_epoch", r.resumed_from_epoch},
+        {"time_s", {{"render", r.data_time_s}, {"train_all_levels", r.train_time_s}}}});
+    write_sidecar(path, sidecar);
   }
+  spdlog::info("train VL encoders: wrote {}/vl_encoder_l*.pt (held-out cos-sim {:.4f}, zero features {:.4f})",
+               o.out_dir, r.held_out_cos, r.zero_cos);
+}
+
+void run_train_encoder(const AppState& state, const TrainEncoderOptions& o) {
+  if (o.feature != "sdf" && o.feature != "vl") {
+    throw Error("higs_train encoder: --feature '" + o.feature + "' is not an encoder; use sdf or vl");
+  }
+  if (o.feature == "vl") return run_train_vl_encoder(state, o);
   const Json doc = resolve_config(state.opts, {"train_encoder"});
   EncoderTrainingConfig config =
       EncoderTrainingConfig::from_json(doc.value("train_encoder", Json::object()), "train_encoder");
@@ -76,13 +117,14 @@ void add_train_encoder_command(CLI::App& app, AppState& state) {
   auto o = std::make_shared<TrainEncoderOptions>();
   CLI::App* cmd = app.add_subcommand(
       "encoder", "Pre-train the map-initialisation encoders, level by level (Sec. 4.2, App. B.2)");
-  cmd->add_option("--feature", o->feature, "Which encoders: sdf")->capture_default_str();
-  cmd->add_option("--out-dir", o->out_dir, "Folder of sdf_encoder_l<k>.pt and their sidecars")
+  cmd->add_option("--feature", o->feature, "Which encoders: sdf or vl")->capture_default_str();
+  cmd->add_option("--out-dir", o->out_dir, "Folder of <feature>_encoder_l<k>.pt and their sidecars")
       ->capture_default_str();
-  cmd->add_option("--decoder", o->decoder, "Frozen SDF decoder (default: weights/sdf_decoder.pt)");
-  cmd->add_option("--epochs", o->epochs, "Epochs per level (default: config train_encoder.epochs_per_level)")
+  cmd->add_option("--decoder", o->decoder, "Frozen decoder (default: weights/<feature>_decoder.pt)");
+  cmd->add_option("--epochs", o->epochs,
+                  "Epochs (sdf: per level, config train_encoder.epochs_per_level; vl: train_vl_encoder.epochs)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_flag("--resume", o->resume, "Continue from OUT_DIR/sdf_encoder.ckpt");
+  cmd->add_flag("--resume", o->resume, "Continue from OUT_DIR/<feature>_encoder.ckpt");
   cmd->callback([&state, o] { state.action = [&state, o] { run_train_encoder(state, *o); }; });
 }
 

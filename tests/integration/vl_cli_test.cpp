@@ -1,0 +1,86 @@
+// The vision-language half end to end: `map` maps the VL field with the
+// shipped VL decoder whenever the frames carry features (and skips it with
+// --semantics off), and `ground` finds a uniquely named object in the map.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <map>
+
+#include "core/base/config.h"
+#include "core/data/synth_dataset.h"
+#include "core/map/map_file.h"
+#include "models/grounding/free_grounding.h"
+#include "support/test_util.h"
+
+namespace higs {
+namespace {
+
+const char* kSmallRoom =
+    " --set synth.render.width=80 --set synth.render.height=60"
+    " --set map.mapping.frames_per_batch=4 --set map.mapping.min_rays_per_epoch=0"
+    " --set map.metrics.num_samples=20000 --set map.mesh_voxel_m=0.05";
+
+TEST(VlCli, MapWritesTheVlFieldAndItsMetricsAndSemanticsOffSkipsIt) {
+  const std::string dir = test::temp_dir("vl_map_cli");
+  auto r = test::run_command(test::bin("higs_infer") + " --quiet map --dataset synth:4:8 --out " + dir +
+                             "/on --epochs 6" + kSmallRoom);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json m = load_json_file(dir + "/on/metrics.json");
+  ASSERT_TRUE(m.contains("vl")) << m.dump();
+  const double cos = m["vl"]["mean_cos_sim"].get<double>();
+  EXPECT_GT(cos, 0.5);
+  EXPECT_LE(cos, 1.0);
+  EXPECT_GT(m["vl"]["per_category"].size(), 2u);
+  EXPECT_TRUE(m["vl"]["per_category"].contains("wall"));
+  EXPECT_EQ(m["mapping"]["history"]["extra"].size(), 6u);
+  const HigsMap raw = load_map(dir + "/on/map.higs");
+  ASSERT_EQ(raw.submaps.size(), 1u);
+  ASSERT_TRUE(raw.submaps[0].grids.count("vl"));
+  const GridSpec& vl = raw.submaps[0].grids.at("vl")->spec();
+  EXPECT_EQ(vl.num_levels(), 2);
+  EXPECT_TRUE(vl.levels[0].sparse && vl.levels[1].sparse);
+  EXPECT_EQ(vl.total_feature_dim(), 128);
+  EXPECT_EQ(m["vl"]["grid_bytes"].get<int64_t>(), raw.submaps[0].grids.at("vl")->total_memory_bytes());
+
+  r = test::run_command(test::bin("higs_infer") + " --quiet map --dataset synth:4:8 --out " + dir +
+                        "/off --epochs 2 --semantics off" + kSmallRoom);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_FALSE(load_json_file(dir + "/off/metrics.json").contains("vl"));
+  EXPECT_FALSE(load_map(dir + "/off/map.higs").submaps[0].grids.count("vl"));
+  // Grounding needs the VL field: a clear error on the SDF-only map.
+  r = test::run_command(test::bin("higs_infer") + " --quiet ground --map " + dir + "/off/map.higs --text chair --out " +
+                        dir + "/g");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("no vision-language grid"), std::string::npos) << r.output;
+}
+
+TEST(VlCli, GroundFindsTheUniquelyNamedObject) {
+  // synth:0 holds one teal ball (and one black sofa); map 30 frames of it.
+  SynthDatasetConfig sc;
+  sc.seed = 0;
+  sc.frames = 1;
+  const SynthDataset ds(sc);
+  std::map<std::string, ObjectBox> named;
+  for (const auto& o : ds.ground_truth()->objects) named[o.color + " " + o.category] = o;
+  ASSERT_TRUE(named.count("teal ball"));
+  const ObjectBox& ball = named.at("teal ball");
+  const std::string dir = test::temp_dir("vl_ground_cli");
+  auto r = test::run_command(test::bin("higs_infer") + " --quiet map --dataset synth:0:30 --out " + dir +
+                             "/map --epochs 10 --set synth.render.width=160 --set synth.render.height=120"
+                             " --set map.mesh_voxel_m=0.05 --set map.metrics.num_samples=20000");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_command(test::bin("higs_infer") + " --quiet ground --map " + dir + "/map/map.higs --text \"the teal ball\"" +
+                        " --out " + dir + "/g --truth " + std::to_string(ball.min.x()) + " " +
+                        std::to_string(ball.min.y()) + " " + std::to_string(ball.min.z()) + " " +
+                        std::to_string(ball.max.x()) + " " + std::to_string(ball.max.y()) + " " +
+                        std::to_string(ball.max.z()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/g/ground.png"));
+  const Json b = load_json_file(dir + "/g/boxes.json");
+  ASSERT_FALSE(b["boxes"].empty());
+  EXPECT_GT(b["top1_iou"].get<double>(), 0.25) << b.dump(1);
+  EXPECT_GT(b["boxes"][0]["score"].get<double>(), 0.8);
+}
+
+}  // namespace
+}  // namespace higs
