@@ -313,5 +313,21 @@ TEST(ExportCli, PythonLoadsVlMapAndMatchesVlField) {
   check_python_vl_map(dir, dir + "/map.pt", m, decoder);
 }
 
+// The CLI: --vl-decoder with --map exports the VL field too.
+TEST(ExportCli, VlDecoderFlagExportsTheVlField) {
+  HIGS_REQUIRE_PYTHON_TORCH();
+  const std::string dir = test::temp_dir("export_vl_cli");
+  VlDecoder vl;
+  const VlExportMap m = export_vl_map(vl);
+  save_sdf_map(dir + "/map.higs", m.map);
+  SdfField f = m.map.field();
+  save_sdf_decoder(dir + "/sdf.pt", f->decoder());
+  save_vl_decoder(dir + "/vl.pt", vl);
+  auto r = test::run_command(test::bin("higs_infer") + " --quiet export --map " + dir + "/map.higs --decoder " + dir +
+                             "/sdf.pt --vl-decoder " + dir + "/vl.pt --out " + dir + "/map.pt");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  check_python_vl_map(dir, dir + "/map.pt", m, vl);
+}
+
 }  // namespace
 }  // namespace higs

@@ -132,8 +132,10 @@ int main(int argc, char** argv) {
       joint_s += map_s;
       sdf_only_s += sdf_s;
       VlField vl(r.mapping.vl_grid, r.mapping.vl_decoder);
-      const auto our_features = vl->features_no_grad(raw_points);
-      const double raw_bytes = double(raw_points.size(0)) * (3 + 768) * 4;
+      // Points in unallocated VL cells know nothing: zero features (score 0).
+      const auto our_features =
+          vl->features_no_grad(raw_points) * vl->observed(raw_points).unsqueeze(1).to(torch::kFloat32);
+      const double raw_bytes = double(raw_points.size(0)) * double(3 + raw_features.size(1)) * 4;
       const double our_bytes = double(r.map.grid_bytes() + r.map.vl_grid_bytes() + raw_points.size(0) * 3 * 4);
       raw_mb += raw_bytes / 1e6;
       ours_mb += our_bytes / 1e6;
@@ -166,7 +168,8 @@ int main(int argc, char** argv) {
       std::printf("room %llu: %lld query points, raw %.1f MB, ours %.2f MB, %zu queries, mapping %.1f s "
                   "(SDF only %.1f s), VL cos-sim %.3f\n",
                   static_cast<unsigned long long>(seed), static_cast<long long>(raw_points.size(0)), raw_bytes / 1e6,
-                  our_bytes / 1e6, queries.size(), map_s, sdf_s, r.metrics["vl"]["mean_cos_sim"].get<double>());
+                  our_bytes / 1e6, queries.size(), map_s, sdf_s,
+                  r.metrics["vl"]["mean_cos_sim"].is_number() ? r.metrics["vl"]["mean_cos_sim"].get<double>() : 0.0);
       std::fflush(stdout);
     }
     const double nr = double(seeds.size());

@@ -40,7 +40,9 @@ int main(int argc, char** argv) {
     const std::string weights = std::filesystem::path(cli::default_weights_path("vl_decoder.pt")).parent_path().string();
     const auto sdf_encoders = load_sdf_encoders(cli::sdf_encoder_dir_or_shipped("", 2), 2);
     const auto vl_encoders = load_vl_encoders(weights, 2);
-    const int max_epochs = *std::max_element(checkpoints.begin(), checkpoints.end());
+    if (std::find(checkpoints.begin(), checkpoints.end(), 0) == checkpoints.end()) checkpoints.insert(checkpoints.begin(), 0);
+    std::sort(checkpoints.begin(), checkpoints.end());
+    const int max_epochs = checkpoints.back();
     const std::set<int> at(checkpoints.begin(), checkpoints.end());
     std::map<std::string, std::map<int, std::vector<double>>> cos;  // variant -> epoch -> per room
     std::map<std::string, std::vector<double>> time_s;

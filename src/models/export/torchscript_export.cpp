@@ -94,19 +94,18 @@ def vl(self, points: Tensor) -> Tensor:
 )JIT";
 
 // level_cells_allocated (models/fields/vl_field.h) of one level in the same
-// float64 steps: d = submap point - bounds_min, cell floor(d / voxel) within
-// [0, last_cell] (no clamping: a point past the last vertex is outside), and
-// on a sparse level all 8 corners holding a feature row.
+// float64 steps, with the fused query's rules: inside the bounds
+// [lo, hi_bound], lower cell corner floor((p - lo) / voxel) clamped to
+// [0, last_cell], and on a sparse level all 8 corners holding a feature row.
 constexpr const char* kVlAllocatedSource = R"JIT(
-def _vl_allocated(self, d: Tensor, voxel: float, last_cell: Tensor, Q: Tensor, sx: int, sy: int,
-                  sparse: bool) -> Tensor:
-    u = d / voxel
-    cell = torch.floor(u).long()
-    hi = last_cell.long()
-    ok = (u == u).all(1) & (cell >= 0).all(1) & (cell <= hi).all(1)
+def _vl_allocated(self, p: Tensor, lo: Tensor, hi_bound: Tensor, voxel: float, last_cell: Tensor, Q: Tensor,
+                  sx: int, sy: int, sparse: bool) -> Tensor:
+    ok = ((p >= lo) & (p <= hi_bound)).all(1)
     if not sparse:
         return ok
-    c = torch.minimum(cell.clamp_min(0), hi)
+    hi = last_cell.long()
+    u = torch.nan_to_num((p - lo) / voxel, 0.0)
+    c = torch.minimum(torch.floor(u).long().clamp_min(0), hi)
     base = c[:, 0] * sx + c[:, 1] * sy + c[:, 2]
     q = Q.reshape([-1])
     for k in range(8):
@@ -149,10 +148,11 @@ std::string vl_observed_source(const GridSpec& spec) {
   std::ostringstream s;
   s.precision(17);  // voxel sizes as the same doubles
   s << "def vl_observed(self, points: Tensor) -> Tensor:\n"
-    << "    d = self.to_submap(points).to(self.vl_bounds_min_f64.dtype) - self.vl_bounds_min_f64\n";
+    << "    p = self.to_submap(points).to(self.vl_bounds_min_f64.dtype)\n";
   for (int l = 0; l < spec.num_levels(); ++l) {
     const auto r = spec.resolution(l);
-    s << (l ? "    ok = ok & " : "    ok = ") << "self._vl_allocated(d, " << spec.levels[l].voxel_size_m << ", self.vl_"
+    s << (l ? "    ok = ok & " : "    ok = ") << "self._vl_allocated(p, self.vl_bounds_min_f64, self.vl_bounds_max_f64, "
+      << spec.levels[l].voxel_size_m << ", self.vl_"
       << grid_level_name(l, "last_cell") << ", self.vl_" << grid_level_name(l, "index") << ", "
       << r[1] * r[2] << ", " << r[2] << ", " << (spec.levels[l].sparse ? "True" : "False") << ")\n";
   }
@@ -263,6 +263,7 @@ void add_submap_members(torch::jit::Module& m, SdfField& field) {
 void add_vl_members(torch::jit::Module& m, const HierarchicalGrid& vl) {
   add_grid_members(m, *vl, "vl_");
   m.register_buffer("vl_bounds_min_f64", vec3(vl->spec().bounds_min, torch::kFloat64));
+  m.register_buffer("vl_bounds_max_f64", vec3(vl->spec().bounds_max, torch::kFloat64));
   m.define(kVlAllocatedSource);
   m.define(vl_observed_source(vl->spec()));
 }

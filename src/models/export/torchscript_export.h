@@ -23,14 +23,17 @@
 // With has_vl (a map with a VL grid exported with its VL decoder), also
 //   vl(points: Tensor[N,3] world) -> Tensor[N, 768]        unit-norm h_vl (Sec. 3.1)
 //   vl_features(points: Tensor[N,3] world) -> Tensor[N, 128]  VL grid features, Eq. 1
-//   vl_observed(points: Tensor[N,3] world) -> Tensor[N] bool  VlField::observed
+//   vl_observed(points: Tensor[N,3] world) -> Tensor[N] bool  VlField::observed: on
+//     every level all 8 corners of the point's cell allocated (the query's
+//     rules: false outside the bounds, cells clamped to the last one)
 //   submodule vl_decoder ("HigsVlDecoder"); the VL grid's tensors as the SDF
 //   grid's with prefix "vl_" (vl_bounds_min, vl_level<l>_features,
-//   vl_level<l>_index, ...; plus vl_bounds_min_f64) and attribute vl_grid_spec.
+//   vl_level<l>_index, ...; plus vl_bounds_min_f64 / vl_bounds_max_f64) and attribute vl_grid_spec.
 //   vl() is vl_decoder(vl_features) / max(|.|, 1e-8): points outside the VL
 //   grid or in unallocated cells read zero features, as VlField does.
 // Maps of several submaps ("HigsSdfFusedMap") hold one submodule submap<i> per
-// submap (the members above, plus inside() and observed()) and fuse them as
+// submap (the members above, vl_* only where the submap has a VL grid, plus
+// inside() and observed()) and fuse them as
 // FusedSdfField: forward, features, observed, sdf_and_gradient, attribute
 // num_submaps. Their vl_features() takes, per point, the first submap (in map
 // order) with a VL grid whose VL cells are allocated there (vl_observed);

@@ -2,6 +2,9 @@
 
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
+#include "core/geometry/eigen_bridge.h"
+
+#include <Eigen/LU>
 
 namespace higs {
 
@@ -16,14 +19,8 @@ SdfFieldImpl::SdfFieldImpl(HierarchicalGrid grid, SdfDecoder decoder,
                 std::to_string(grid_->spec().total_feature_dim()));
   }
   const Eigen::Matrix4d T = T_world_submap.inverse();
-  auto R = torch::empty({3, 3}, torch::kFloat64);
-  auto t = torch::empty({3}, torch::kFloat64);
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) R[i][j] = T(i, j);
-    t[i] = T(i, 3);
-  }
-  R_submap_world_ = register_buffer("R_submap_world", R.to(torch::kFloat32));
-  t_submap_world_ = register_buffer("t_submap_world", t.to(torch::kFloat32));
+  R_submap_world_ = register_buffer("R_submap_world", to_tensor(Eigen::Matrix3d(T.topLeftCorner<3, 3>()), torch::kFloat32));
+  t_submap_world_ = register_buffer("t_submap_world", torch::tensor({T(0, 3), T(1, 3), T(2, 3)}, torch::kFloat64).to(torch::kFloat32));
 }
 
 torch::Tensor SdfFieldImpl::to_submap(const torch::Tensor& p) const {

@@ -2,6 +2,9 @@
 
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
+#include "core/geometry/eigen_bridge.h"
+
+#include <Eigen/LU>
 
 #include <ATen/CPUGeneratorImpl.h>
 
@@ -17,14 +20,8 @@ VlFieldImpl::VlFieldImpl(HierarchicalGrid grid, VlDecoder decoder, const Eigen::
                 std::to_string(grid_->spec().total_feature_dim()));
   }
   const Eigen::Matrix4d T = T_world_submap.inverse();
-  auto R = torch::empty({3, 3}, torch::kFloat64);
-  auto t = torch::empty({3}, torch::kFloat64);
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) R[i][j] = T(i, j);
-    t[i] = T(i, 3);
-  }
-  R_submap_world_ = register_buffer("R_submap_world", R.to(torch::kFloat32));
-  t_submap_world_ = register_buffer("t_submap_world", t.to(torch::kFloat32));
+  R_submap_world_ = register_buffer("R_submap_world", to_tensor(Eigen::Matrix3d(T.topLeftCorner<3, 3>()), torch::kFloat32));
+  t_submap_world_ = register_buffer("t_submap_world", torch::tensor({T(0, 3), T(1, 3), T(2, 3)}, torch::kFloat64).to(torch::kFloat32));
 }
 
 torch::Tensor VlFieldImpl::to_submap(const torch::Tensor& p) const {
@@ -61,13 +58,15 @@ torch::Tensor level_cells_allocated(const HierarchicalGrid& grid, int level, con
   const double voxel = spec.levels[size_t(level)].voxel_size_m;
   const auto lo = torch::tensor({spec.bounds_min.x(), spec.bounds_min.y(), spec.bounds_min.z()},
                                 torch::kFloat64);
-  const auto u = (points.to(torch::kFloat64) - lo) / voxel;
-  const auto cell = u.floor().to(torch::kInt64);
+  // The fused query's rules (core/grid/grid_query.h): inside the bounds, lower
+  // cell corner floor((x - min) / voxel) clamped to the last cell.
+  const auto p = points.to(torch::kFloat64);
+  const auto bmax = torch::tensor({spec.bounds_max.x(), spec.bounds_max.y(), spec.bounds_max.z()}, torch::kFloat64);
+  auto inside = ((p >= lo) & (p <= bmax)).all(1);
   const auto hi = torch::tensor({res[0] - 2, res[1] - 2, res[2] - 2}, torch::kInt64);
-  auto inside = (u == u).all(1) & (cell >= 0).all(1) & (cell <= hi).all(1);
   const auto index = grid->level_index(level);
   if (!index.defined()) return inside;
-  const auto c = cell.clamp_min(0).minimum(hi);
+  const auto c = ((p - lo) / voxel).nan_to_num(0.0).floor().to(torch::kInt64).clamp_min(0).minimum(hi);
   auto all = inside.clone();
   for (int corner = 0; corner < 8; ++corner) {
     const auto v = c + torch::tensor({(corner >> 2) & 1, (corner >> 1) & 1, corner & 1}, torch::kInt64);

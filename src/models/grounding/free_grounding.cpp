@@ -138,6 +138,12 @@ FreeGroundingResult ground_free(const torch::Tensor& points, const torch::Tensor
     throw Error("ground_free: " + shape_string(features) + " features for " + std::to_string(points.size(0)) +
                 " points and a text embedding of " + shape_string(text));
   }
+  if (features.scalar_type() != torch::kFloat32 || text.scalar_type() != torch::kFloat32) {
+    throw Error("ground_free: features and text must be float32");
+  }
+  if (!torch::isfinite(features).all().item<bool>() || !torch::isfinite(text).all().item<bool>()) {
+    throw Error("ground_free: features or text hold NaN or inf");
+  }
   FreeGroundingResult out;
   const auto fn = features / features.norm(2, 1, true).clamp_min(1e-8);
   const auto tn = text.to(torch::kFloat32) / text.norm().clamp_min(1e-8);

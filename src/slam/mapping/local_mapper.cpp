@@ -131,6 +131,10 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
   VlDecoder vl_decoder = vl.decoder;
   if (map_vl) {
     if (!vl_decoder) throw Error("map_local: joint VL mapping needs a VL decoder");
+    if (vl.features->num_frames() != bank.num_frames()) {
+      throw Error("map_local: the feature bank holds " + std::to_string(vl.features->num_frames()) +
+                  " frames, the ray bank " + std::to_string(bank.num_frames()) + " (one entry per frame, same order)");
+    }
     out.vl_grid = build_vl_grid(vl_grid_spec(spec, c.vl), vl.features->points(), c.vl);
     if (vl_decoder->config().input_dim != out.vl_grid->spec().total_feature_dim() ||
         vl_decoder->config().output_dim != vl.features->feature_dim()) {
@@ -173,6 +177,7 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
     t0 = Clock::now();
     torch::NoGradGuard no_grad;
     std::vector<VlEncoder> enc = vl.encoders;
+    for (auto& e : enc) e->eval();
     const VlEncoding e = encode_vl_levels(out.vl_grid, vl_decoder, enc, vl.features->points(), vl.features->targets());
     for (int l = 0; l < out.vl_grid->num_levels(); ++l) out.vl_grid->set_level(l, e.features[size_t(l)], out.vl_grid->level_index(l));
     out.timings.encoder_s += seconds_since(t0);

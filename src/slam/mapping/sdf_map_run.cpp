@@ -73,7 +73,10 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
   int64_t n = (ds.size() + c.frame_stride - 1) / c.frame_stride;
   if (c.max_frames > 0) n = std::min(n, c.max_frames);
   if (n == 0) throw Error("map: dataset '" + ds.name() + "' has no frames");
-  const VlMappingConfig& vc = c.mapping.vl;
+  VlMappingConfig vc = c.mapping.vl;
+  // Lifted points beyond the mapped depth range would fall outside the grid.
+  vc.lifting.min_depth_m = std::max(vc.lifting.min_depth_m, c.mapping.sampling.min_depth_m);
+  vc.lifting.max_depth_m = std::min(vc.lifting.max_depth_m, c.mapping.sampling.max_depth_m);
   FeatureBank features(vc.holdout_fraction, c.mapping.seed + 11);
   bool use_vl = false;
   {
@@ -98,6 +101,11 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
     }
   }
   breakdown["load"] = seconds_since(t0);
+  if (use_vl && features.num_points() == 0) {
+    throw Error("map: the frames of '" + ds.name() + "' carry VL features but no mask pixel has depth in (" +
+                std::to_string(vc.lifting.min_depth_m) + ", " + std::to_string(vc.lifting.max_depth_m) +
+                "] m; nothing to map the VL field from (--semantics off maps the SDF only)");
+  }
 
   t0 = Clock::now();
   VlMappingInput vl_input;
@@ -156,7 +164,9 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
     v["grid_bytes"] = out.mapping.vl_grid->total_memory_bytes();
     v["final_vl_loss"] = out.mapping.epoch_extra.empty() ? Json(nullptr) : Json(out.mapping.epoch_extra.back());
     m["vl"] = v;
-    m["map_bytes"] = m["map_bytes"].get<int64_t>() + out.mapping.vl_grid->total_memory_bytes();
+    int64_t vl_decoder_bytes = 0;
+    for (const auto& p : out.mapping.vl_decoder->parameters()) vl_decoder_bytes += p.numel() * int64_t(p.element_size());
+    m["map_bytes"] = m["map_bytes"].get<int64_t>() + out.mapping.vl_grid->total_memory_bytes() + vl_decoder_bytes;
     breakdown["vl_evaluation"] = seconds_since(t0);
   }
   m["time_breakdown_s"] = breakdown;

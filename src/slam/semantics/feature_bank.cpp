@@ -12,7 +12,11 @@ namespace {
 
 torch::Tensor bank_cat(const std::vector<torch::Tensor>& parts, std::initializer_list<int64_t> empty_shape,
                        torch::Dtype dtype) {
-  return parts.empty() ? torch::zeros(empty_shape, dtype) : torch::cat(parts);
+  std::vector<torch::Tensor> nonempty;
+  for (const auto& p : parts) {
+    if (p.numel() > 0) nonempty.push_back(p);
+  }
+  return nonempty.empty() ? torch::zeros(empty_shape, dtype) : torch::cat(nonempty);
 }
 
 }  // namespace
@@ -28,6 +32,15 @@ void FeatureBank::add_frame(const LiftedFeatures& l) {
   check_tensor(l.points, "lifted points", {-1, 3}, torch::kFloat32);
   check_tensor(l.features, "lifted features", {-1, -1}, torch::kFloat32);
   const int64_t n = l.points.size(0);
+  const std::string where = "FeatureBank: frame " + std::to_string(num_frames());
+  if (!l.feature_row.defined() || l.feature_row.dim() != 1 || l.feature_row.size(0) != n ||
+      l.feature_row.scalar_type() != torch::kInt64 || !l.label.defined() || l.label.dim() != 1 ||
+      l.label.size(0) != n) {
+    throw Error(where + ": feature_row and label must have one entry per point (" + std::to_string(n) + ")");
+  }
+  if (n > 0 && (l.feature_row.min().item<int64_t>() < 0 || l.feature_row.max().item<int64_t>() >= l.features.size(0))) {
+    throw Error(where + ": feature rows outside the frame's table of " + std::to_string(l.features.size(0)) + " rows");
+  }
   if (n > 0 || l.features.size(0) > 0) {
     if (dim_ < 0) dim_ = l.features.size(1);
     if (l.features.size(1) != dim_) {

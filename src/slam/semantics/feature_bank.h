@@ -1,7 +1,7 @@
 // The lifted VL points of a set of frames (feature_lifting.h), gathered once
 // so that drawing the VL samples of a batch of frames is a few tensor ops,
-// the way RayBank serves depth rays. A fixed fraction of every frame's
-// points is held out from mapping: the metrics compare the decoded field
+// the way RayBank serves depth rays. About holdout_fraction of every frame's
+// points (a seeded coin flip per point) is held out from mapping: the metrics compare the decoded field
 // against them (the cos-sim columns of the paper's Table 7).
 #pragma once
 #include <torch/types.h>
@@ -35,8 +35,8 @@ class FeatureBank {
   int64_t num_points() const;           // mapping points, all frames
   int64_t num_held_out() const;
 
-  // At most per_frame points (drawn with replacement) from each of the
-  // frames `frame_ids` ([B] int64); frames without points give none.
+  // per_frame points (drawn with replacement) from each of the frames
+  // `frame_ids` ([B] int64); frames without points give none.
   VlSamples sample(const torch::Tensor& frame_ids, int64_t per_frame, at::Generator generator) const;
   // Every mapping point (e.g. to allocate the VL grid around), [N,3].
   const torch::Tensor& points() const;

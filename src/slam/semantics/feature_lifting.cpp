@@ -73,6 +73,10 @@ void check_frame_features(const Frame& f) {
       throw Error(where + ": dense features must be [" + std::to_string(H) + "," + std::to_string(W) +
                   ",D] float32 like the depth image, got " + shape_string(f.features));
     }
+    if (f.instance_features.defined()) {
+      throw Error(where + ": carries both a dense feature map and per-mask tables; give one");
+    }
+    if (!torch::isfinite(f.features).all().item<bool>()) throw Error(where + ": the dense feature map holds NaN or inf");
     return;
   }
   if (f.instance.dim() != 2 || f.instance.size(0) != H || f.instance.size(1) != W ||

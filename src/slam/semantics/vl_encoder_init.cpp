@@ -18,6 +18,11 @@ VlEncoding encode_vl_levels(const HierarchicalGrid& grid, VlDecoder& decoder, st
   }
   check_tensor(points, "points", {-1, 3}, torch::kFloat32);
   check_tensor(targets, "targets", {points.size(0), decoder->config().output_dim}, torch::kFloat32);
+  for (const auto& ls : spec.levels) {
+    if (!ls.sparse) throw Error("encode_vl_levels: VL levels must be sparse");
+  }
+  // Directions only (the cosine cost): external CLIP tables need not be unit.
+  const auto unit_targets = targets / targets.norm(2, 1, true).clamp_min(1e-8);
   VlEncoding out;
   std::vector<torch::Tensor> feats, index;
   for (int l = 0; l < spec.num_levels(); ++l) {
@@ -32,8 +37,7 @@ VlEncoding encode_vl_levels(const HierarchicalGrid& grid, VlDecoder& decoder, st
     }
     // Residual of the levels before l (Eq. 14-16 for VL: decoded minus target).
     const auto h = decoder->forward(grid_query(points, spec, feats, index));
-    const auto residual = h / h.norm(2, 1, true).clamp_min(1e-8) - targets;
-    if (!spec.levels[size_t(l)].sparse) throw Error("encode_vl_levels: VL levels must be sparse");
+    const auto residual = h / h.norm(2, 1, true).clamp_min(1e-8) - unit_targets;
     feats[size_t(l)] = encoders[size_t(l)]->forward(points, residual, index[size_t(l)], grid->num_feature_rows(l),
                                                     spec.bounds_min, spec.levels[size_t(l)].voxel_size_m);
     out.costs.push_back(cosine_feature_loss(decoder->forward(grid_query(points, spec, feats, index)), targets));

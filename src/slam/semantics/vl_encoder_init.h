@@ -1,7 +1,7 @@
 // Learned initialisation of the VL grid (Sec. 3.2 / App. B.2 of the paper;
 // Algorithm 1, lines 2-4, for the vision-language field): level by level,
 // coarse first, the level's encoder predicts its features from the
-// residuals r_j = normalise(h_vl(x_j)) - y_j that the levels before it
+// residuals r_j = normalise(h_vl(x_j)) - normalise(y_j) that the levels before it
 // leave at the lifted points (h_vl with the finer levels at zero; the paper's
 // "visual-language residuals"). Differentiable in the encoders, so training
 // (train/encoder/vl_encoder_training.h) and mapping share this code.

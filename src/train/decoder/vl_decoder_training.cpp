@@ -30,6 +30,20 @@ std::vector<VlTrainingRoom> vlt_render_rooms(const VlDecoderTrainingConfig& c, c
   return render_vl_training_rooms(c, seeds, settings, "VL decoder training");
 }
 
+// JSON has no NaN: NaN entries go out as null and come back as NaN.
+Json vlt_json_numbers(const std::vector<double>& v) {
+  Json a = Json::array();
+  for (double x : v) a.push_back(finite_or_null(x));
+  return a;
+}
+
+std::vector<double> vlt_read_numbers(const Json& a, const std::string& where) {
+  if (!a.is_array()) throw Error(where + ": history is not an array");
+  std::vector<double> v;
+  for (const auto& x : a) v.push_back(x.is_number() ? x.get<double>() : std::nan(""));
+  return v;
+}
+
 void vlt_save_checkpoint(const std::string& path, int chunks_done, VlDecoder& decoder, torch::optim::Adam& opt,
                          const VlDecoderTrainingResult& res, const VlDecoderTrainingConfig& c) {
   torch::serialize::OutputArchive ar, dec, dopt;
@@ -38,8 +52,8 @@ void vlt_save_checkpoint(const std::string& path, int chunks_done, VlDecoder& de
   ar.write("decoder", dec);
   ar.write("decoder_optimizer", dopt);
   const Json meta = {{"chunks_done", chunks_done},         {"seeds", c.seeds_json()},
-                     {"decoder", c.decoder.to_json()},     {"chunk_loss", res.chunk_loss},
-                     {"chunk_held_out_cos", res.chunk_held_out_cos}};
+                     {"decoder", c.decoder.to_json()},     {"chunk_loss", vlt_json_numbers(res.chunk_loss)},
+                     {"chunk_held_out_cos", vlt_json_numbers(res.chunk_held_out_cos)}};
   write_checkpoint(path, ar, meta);
 }
 
@@ -65,8 +79,11 @@ int vlt_load_checkpoint(const std::string& path, VlDecoder& decoder, torch::opti
   } catch (const c10::Error& e) {
     throw Error(where + ": unreadable (" + e.what_without_backtrace() + ")");
   }
-  res.chunk_loss = meta.at("chunk_loss").get<std::vector<double>>();
-  res.chunk_held_out_cos = meta.at("chunk_held_out_cos").get<std::vector<double>>();
+  res.chunk_loss = vlt_read_numbers(meta.value("chunk_loss", Json()), where);
+  res.chunk_held_out_cos = vlt_read_numbers(meta.value("chunk_held_out_cos", Json()), where);
+  if (!meta.contains("chunks_done") || !meta.at("chunks_done").is_number_integer()) {
+    throw Error(where + ": no chunk count");
+  }
   return meta.at("chunks_done").get<int>();
 }
 

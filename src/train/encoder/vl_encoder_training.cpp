@@ -90,7 +90,7 @@ std::pair<double, double> vle_held_out(std::vector<VlTrainingRoom>& rooms, VlDec
 
 VlEncoderTrainingConfig::VlEncoderTrainingConfig() {
   first_seed = 2000;
-  num_scenes = 64;
+  num_scenes = 32;
   frames_per_scene = 16;
 }
 

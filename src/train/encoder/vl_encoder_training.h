@@ -4,7 +4,9 @@
 // predicted from the residual of zero features, level 2 from the residual
 // the level-1 prediction leaves (slam/semantics/vl_encoder_init.h); the loss
 // is 0.25 x the cost with level 1 alone + 1 x the cost with both levels
-// (App. B.2). Rooms: the VL decoder's training rooms (seeds 2000..).
+// (App. B.2). Rooms: the first 32 of the VL decoder's training rooms
+// (seeds 2000..2031; one step costs about 1.5 s on 2 cores, mostly the FPT
+// block over the fine level's vertices).
 // Sizes: the paper's encoder (point MLP 6 x 512, FPT 256) trains on a GPU;
 // the default here is VlEncoderConfig::cpu() (3 x 128, FPT 64 / 4 heads),
 // sized for a 2-core CPU; the paper's configuration stays selectable
@@ -25,7 +27,7 @@
 namespace higs {
 
 struct VlEncoderTrainingConfig : TrainingRoomsConfig {
-  int epochs = 20;
+  int epochs = 12;
   double learning_rate = 1e-3;               // App. B.2
   std::vector<double> level_weights{0.25, 1.0};  // App. B.2: coarse only, both levels
   int64_t points_per_room = 2048;            // lifted points per room and step
@@ -37,7 +39,7 @@ struct VlEncoderTrainingConfig : TrainingRoomsConfig {
   FeatureLiftingConfig lifting;
   GridBuilderConfig grid{0.3, {{0.5, 64, true}, {0.1, 64, true}}, 200000, 200.0};
 
-  VlEncoderTrainingConfig();  // rooms: seeds 2000.., 64 rooms x 16 frames at 160x120
+  VlEncoderTrainingConfig();  // rooms: seeds 2000..2031 (32 rooms x 16 frames at 160x120)
   static VlEncoderTrainingConfig from_json(const Json& j, const std::string& path);
   Json to_json() const;
   void validate(const std::string& path) const;  // throws higs::Error

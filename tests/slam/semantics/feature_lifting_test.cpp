@@ -6,6 +6,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 
 #include "core/base/error.h"
+#include "models/fields/vl_field.h"
 #include "slam/semantics/feature_bank.h"
 #include "slam/semantics/feature_lifting.h"
 #include "slam/semantics/vl_loss.h"

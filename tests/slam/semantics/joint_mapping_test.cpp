@@ -39,8 +39,7 @@ TEST(JointMapping, OneStepCoversBothCostsAndTheVlFieldLearns) {
     features.add_frame(lift_frame_features(f, f.T_world_sensor, c.vl.lifting, gen));
   }
   ASSERT_GT(features.num_held_out(), 50);
-  torch::manual_seed(5);
-  VlDecoder vl_decoder;
+  VlDecoder vl_decoder = load_vl_decoder(std::string(HIGS_SOURCE_DIR) + "/weights/vl_decoder.pt");
   LocalMappingResult r = map_local(bank, test::mean_decoder(), c, {}, {}, {&features, vl_decoder, {}, {}});
   ASSERT_TRUE(r.vl_grid);
   ASSERT_EQ(r.epoch_extra.size(), 12u);
@@ -56,7 +55,7 @@ TEST(JointMapping, OneStepCoversBothCostsAndTheVlFieldLearns) {
   c0.epochs = 0;
   LocalMappingResult r0 = map_local(bank, test::mean_decoder(), c0, {}, {}, {&features, vl_decoder, {}, {}});
   torch::NoGradGuard no_grad;
-  auto held_cos = [&](const LocalMappingResult& m) {
+  auto held_cos = [&](LocalMappingResult& m) {
     const auto pred = m.vl_decoder->forward(m.vl_grid->query(features.held_out_points()));
     return cosine_similarity_rows(pred, features.held_out_targets()).mean().item<double>();
   };

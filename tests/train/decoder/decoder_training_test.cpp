@@ -2,6 +2,8 @@
 // and resume, and the higs_train command writing weights + sidecar.
 #include <gtest/gtest.h>
 
+#include "models/decoders/vl_decoder.h"
+
 #include <filesystem>
 
 #include "core/base/config.h"
@@ -78,8 +80,35 @@ TEST(DecoderTrainingCli, WritesWeightsAndSidecarAndResumes) {
   EXPECT_EQ(side2["resumed_from_epoch"], 2);
   EXPECT_EQ(side2["loss_history"].size(), 3u);
 
-  r = test::run_command(test::bin("higs_train") + " decoder --feature vl --out " + out);
-  EXPECT_NE(r.exit_code, 0);
+  r = test::run_command(test::bin("higs_train") + " decoder --feature rgb --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("not a decoder"), std::string::npos) << r.output;
+}
+
+// The VL decoder on two tiny rooms in two chunks: weights, a sidecar with the
+// per-chunk held-out cosine similarity, and --resume after the last chunk.
+TEST(DecoderTrainingCli, VlDecoderStreamsChunksAndResumes) {
+  const std::string dir = test::temp_dir("train_vl_decoder_cli");
+  const std::string out = dir + "/vl_decoder.pt";
+  const std::string tiny =
+      " --set train_vl_decoder.num_scenes=2 --set train_vl_decoder.scenes_per_chunk=1"
+      " --set train_vl_decoder.frames_per_scene=3 --set train_vl_decoder.width=64 --set train_vl_decoder.height=48"
+      " --set train_vl_decoder.points_per_scene=256 --set train_vl_decoder.decoder.hidden_dims=[32]";
+  auto r = test::run_command(test::bin("higs_train") + " --quiet decoder --feature vl --out " + out + " --epochs 3" + tiny);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json side = load_json_file(dir + "/vl_decoder.json");
+  EXPECT_EQ(side["final_metrics"]["chunks"], 2);
+  ASSERT_EQ(side["chunk_held_out_cos_sim"].size(), 2u);
+  EXPECT_TRUE(side["chunk_held_out_cos_sim"][1].is_number());
+  EXPECT_EQ(side["data"]["train_seeds"], Json({2000, 2001}));
+  VlDecoder d = load_vl_decoder(out);
+  EXPECT_EQ(d->config().hidden_dims, std::vector<int>{32});
+  // Resuming a finished run trains no further chunk and keeps the history.
+  r = test::run_command(test::bin("higs_train") + " --quiet decoder --feature vl --out " + out + " --epochs 3 --resume" + tiny);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json side2 = load_json_file(dir + "/vl_decoder.json");
+  EXPECT_EQ(side2["resumed_from_chunk"], 2);
+  EXPECT_EQ(side2["chunk_held_out_cos_sim"], side["chunk_held_out_cos_sim"]);
 }
 
 }  // namespace

@@ -92,8 +92,30 @@ TEST(EncoderTrainingCli, WritesWeightsAndSidecars) {
     EXPECT_EQ(side["data"]["train_seeds"], Json({1000, 1001}));
     EXPECT_TRUE(side.contains("git_commit"));
   }
-  const auto bad = test::run_command(test::bin("higs_train") + " --quiet encoder --feature vl --out-dir " + dir);
-  EXPECT_NE(bad.exit_code, 0);
+  const auto bad = test::run_command(test::bin("higs_train") + " --quiet encoder --feature rgb --out-dir " + dir);
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("not an encoder"), std::string::npos) << bad.output;
+}
+
+// The VL encoders on two tiny rooms: weights for both levels, sidecars with
+// the held-out cosine similarity next to zero features, and a checkpoint.
+TEST(EncoderTrainingCli, VlEncodersWriteWeightsAndSidecars) {
+  const std::string dir = test::temp_dir("train_vl_encoder_cli");
+  const auto r = test::run_command(
+      test::bin("higs_train") + " --quiet encoder --feature vl --out-dir " + dir + " --epochs 1" +
+      " --set train_vl_encoder.num_scenes=2 --set train_vl_encoder.frames_per_scene=3"
+      " --set train_vl_encoder.width=64 --set train_vl_encoder.height=48 --set train_vl_encoder.points_per_room=256");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (int k = 1; k <= 2; ++k) {
+    const std::string base = dir + "/vl_encoder_l" + std::to_string(k);
+    ASSERT_TRUE(std::filesystem::exists(base + ".pt"));
+    const Json side = load_json_file(base + ".json");
+    EXPECT_EQ(side["final_metrics"]["epochs"], 1);
+    EXPECT_TRUE(side["final_metrics"]["held_out_cos_sim_zero_features"].is_number());
+    EXPECT_EQ(side["data"]["train_seeds"], Json({2000, 2001}));
+    EXPECT_EQ(side["decoder"]["file"].get<std::string>().find("vl_decoder.pt") != std::string::npos, true);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir + "/vl_encoder.ckpt"));
 }
 
 // With the shipped encoders: on a held-out room the level-0 prediction

@@ -116,7 +116,7 @@ void add_ground_command(CLI::App& app, AppState& state) {
       "scored by cosine similarity, and points within ground.relative_margin of the best score are\n"
       "grouped into objects by connected cells of ground.cluster_voxel_m (config section \"ground\"),\n"
       "ranked by score mass (sum of score - threshold over their points).\n"
-      "boxes.json: {\"text\", \"boxes\": [{\"box\": [x0,y0,z0,x1,y1,z1], \"score\", \"points\"}, ...]}, best first.");
+      "boxes.json: {\"text\", \"boxes\": [{\"box\": [x0,y0,z0,x1,y1,z1], \"score\", \"mass\", \"points\"}, ...]}, best first.");
   o->input.add_options(cmd, true);
   cmd->add_option("--text", o->text, "Query, e.g. \"the red chair\"")->required();
   cmd->add_option("--out", o->out, "Output folder")->required();

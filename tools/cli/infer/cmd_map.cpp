@@ -146,6 +146,10 @@ void print_summary(const Json& m) {
   std::printf("%-28s %s\n", "completeness (cm)", fmt_or_na(m, "completeness_m", 100, "%.2f").c_str());
   std::printf("%-28s %s\n", "F-score@5cm (%)", fmt_or_na(m, "fscore", 100, "%.1f").c_str());
   std::printf("%-28s %.3f\n", "map memory (MB)", double(m["map_bytes"].get<int64_t>()) / 1e6);
+  if (m.contains("vl") && m["vl"]["mean_cos_sim"].is_number()) {
+    std::printf("%-28s %.3f\n", "VL cos-sim (held-out)", m["vl"]["mean_cos_sim"].get<double>());
+    std::printf("%-28s %.3f\n", "  VL grid (MB)", double(m["vl"]["grid_bytes"].get<int64_t>()) / 1e6);
+  }
   std::printf("%-28s %lld\n", "mesh triangles",
               static_cast<long long>(m["mesh_faces"].get<int64_t>()));
   std::fflush(stdout);
