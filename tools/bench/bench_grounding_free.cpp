@@ -142,12 +142,15 @@ int main(int argc, char** argv) {
       std::map<int, const ObjectBox*> boxes;
       for (const auto& o : ds.ground_truth()->objects) boxes[o.instance_id] = &o;
       const auto queries = room_queries(ds);
+      // Unit features once per input; one matrix-vector product per query.
+      const auto unit = [](const torch::Tensor& f) { return f / f.norm(2, 1, true).clamp_min(1e-8); };
+      const torch::Tensor raw_unit = unit(raw_features), our_unit = unit(our_features);
       std::map<std::string, std::map<std::string, Tally>> room_tally;
       for (const auto& q : queries) {
         const torch::Tensor text = table.text_embedding(q.text);
         const ObjectBox& gt = *boxes.at(q.target);
-        for (const auto& [input, f] : {std::pair<std::string, torch::Tensor>{"raw", raw_features}, {"ours", our_features}}) {
-          const FreeGroundingResult g = ground_free(raw_points, f, text, gc);
+        for (const auto& [input, f] : {std::pair<std::string, torch::Tensor>{"raw", raw_unit}, {"ours", our_unit}}) {
+          const FreeGroundingResult g = ground_scored(raw_points, f.matmul(text / text.norm()), gc);
           const double iou = g.boxes.empty() ? 0.0 : box_iou(g.boxes[0].min, g.boxes[0].max, gt.min, gt.max);
           tally[input][q.type].add(iou);
           tally[input]["all"].add(iou);

@@ -144,10 +144,18 @@ FreeGroundingResult ground_free(const torch::Tensor& points, const torch::Tensor
   if (!torch::isfinite(features).all().item<bool>() || !torch::isfinite(text).all().item<bool>()) {
     throw Error("ground_free: features or text hold NaN or inf");
   }
-  FreeGroundingResult out;
   const auto fn = features / features.norm(2, 1, true).clamp_min(1e-8);
-  const auto tn = text.to(torch::kFloat32) / text.norm().clamp_min(1e-8);
-  out.scores = fn.matmul(tn).contiguous();
+  const auto tn = text / text.norm().clamp_min(1e-8);
+  return ground_scored(points, fn.matmul(tn), c);
+}
+
+FreeGroundingResult ground_scored(const torch::Tensor& points, const torch::Tensor& scores,
+                                  const FreeGroundingConfig& c) {
+  c.validate("grounding");
+  check_tensor(points, "points", {-1, 3}, torch::kFloat32);
+  check_tensor(scores, "scores", {points.size(0)}, torch::kFloat32);
+  FreeGroundingResult out;
+  out.scores = scores.contiguous();
   if (points.size(0) == 0) return out;
   const double best = out.scores.max().item<double>();
   const double threshold = std::max(best - c.relative_margin, c.min_score);

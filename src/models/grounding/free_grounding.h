@@ -47,9 +47,16 @@ struct FreeGroundingResult {
 };
 
 // points: [N,3] float32; features: [N,D] float32 (normalised inside);
-// text: [D] float32. Throws higs::Error for mismatched widths.
+// text: [D] float32. Throws higs::Error for mismatched widths, other dtypes
+// and non-finite values.
 FreeGroundingResult ground_free(const torch::Tensor& points, const torch::Tensor& features,
                                 const torch::Tensor& text, const FreeGroundingConfig& config);
+
+// The grouping and ranking alone, for scores computed elsewhere (e.g. many
+// queries against one cloud: normalise the features once, then one
+// matrix-vector product per query). scores: [N] float32 finite.
+FreeGroundingResult ground_scored(const torch::Tensor& points, const torch::Tensor& scores,
+                                  const FreeGroundingConfig& config);
 
 // Connected components of the cells of `points` on a lattice of voxel_m
 // (26-neighbourhood): [N] int64 component id per point, ids 0..C-1.

@@ -10,7 +10,7 @@
 namespace higs {
 
 VlEncoding encode_vl_levels(const HierarchicalGrid& grid, VlDecoder& decoder, std::vector<VlEncoder>& encoders,
-                            const torch::Tensor& points, const torch::Tensor& targets) {
+                            const torch::Tensor& points, const torch::Tensor& targets, bool with_costs) {
   const GridSpec& spec = grid->spec();
   if (int(encoders.size()) != spec.num_levels()) {
     throw Error("encode_vl_levels: " + std::to_string(encoders.size()) + " VL encoders for a " +
@@ -36,11 +36,15 @@ VlEncoding encode_vl_levels(const HierarchicalGrid& grid, VlDecoder& decoder, st
                   std::to_string(spec.levels[size_t(l)].feature_dim));
     }
     // Residual of the levels before l (Eq. 14-16 for VL: decoded minus target).
-    const auto h = decoder->forward(grid_query(points, spec, feats, index));
+    // Level 0 sees zero features everywhere: one decoder row serves all points.
+    const auto h = l == 0 ? decoder->forward(torch::zeros({1, spec.total_feature_dim()})).expand({points.size(0), -1})
+                          : decoder->forward(grid_query(points, spec, feats, index));
     const auto residual = h / h.norm(2, 1, true).clamp_min(1e-8) - unit_targets;
     feats[size_t(l)] = encoders[size_t(l)]->forward(points, residual, index[size_t(l)], grid->num_feature_rows(l),
                                                     spec.bounds_min, spec.levels[size_t(l)].voxel_size_m);
-    out.costs.push_back(cosine_feature_loss(decoder->forward(grid_query(points, spec, feats, index)), targets));
+    if (with_costs) {
+      out.costs.push_back(cosine_feature_loss(decoder->forward(grid_query(points, spec, feats, index)), targets));
+    }
   }
   out.features = feats;
   return out;

@@ -18,14 +18,16 @@ namespace higs {
 
 struct VlEncoding {
   std::vector<torch::Tensor> features;  // F_l per level, [N_l, d_l]
-  std::vector<torch::Tensor> costs;     // cosine cost at the points with levels 0..l predicted
+  std::vector<torch::Tensor> costs;     // cosine cost at the points with levels 0..l predicted (with_costs)
 };
 
 // grid: the (sparse) VL grid whose lookup tensors and spec define the rows;
 // points [P,3] float32 grid frame, targets [P,D] float32; one encoder per
 // level. Throws higs::Error when the counts or widths do not match.
+// with_costs = false (mapping) skips the per-level costs: one decoder pass
+// per level after the first instead of two per level.
 VlEncoding encode_vl_levels(const HierarchicalGrid& grid, VlDecoder& decoder, std::vector<VlEncoder>& encoders,
-                            const torch::Tensor& points, const torch::Tensor& targets);
+                            const torch::Tensor& points, const torch::Tensor& targets, bool with_costs = true);
 
 // "vl_encoder_l<level + 1>.pt" and the encoders DIR/vl_encoder_l1.pt .. l<levels>.pt.
 std::string vl_encoder_file_name(size_t level);
