@@ -10,6 +10,7 @@
 
 #include "cli/common/app.h"
 #include "cli/common/sidecar.h"
+#include "cli/train/training_sidecar.h"
 #include "core/base/error.h"
 #include "core/base/file_util.h"
 #include "core/base/version.h"
@@ -39,11 +40,7 @@ void run_train_vl_decoder(const AppState& state, const TrainDecoderOptions& o) {
   auto last = [](const std::vector<double>& v) { return v.empty() ? Json(nullptr) : Json(v.back()); };
   Json sidecar = sidecar_header("vl_decoder", o.out);
   sidecar.update({
-      {"data", {{"kind", "synthetic rooms with simulated per-mask VL features (core/synth/semantics.h)"},
-                {"train_seeds", config.seeds_json()},
-                {"evaluation_seeds", "0..99 (never used for training)"},
-                {"frames_per_scene", config.frames_per_scene},
-                {"image", std::to_string(config.width) + "x" + std::to_string(config.height)}}},
+      {"data", training_rooms_record(config, "synthetic rooms with simulated per-mask VL features (core/synth/semantics.h)")},
       {"config", config.to_json()},
       {"final_metrics", {{"chunks", r.chunks_done},
                          {"cosine_cost", last(r.chunk_loss)},
@@ -77,11 +74,7 @@ void run_train_decoder(const AppState& state, TrainDecoderOptions o) {
   auto last = [](const std::vector<double>& v) { return v.empty() ? Json(nullptr) : Json(v.back()); };
   Json sidecar = sidecar_header("sdf_decoder", o.out);
   sidecar.update({
-      {"data", {{"kind", "synthetic rooms (core/dataset_synth.h)"},
-                {"train_seeds", config.seeds_json()},
-                {"evaluation_seeds", "0..99 (never used for training)"},
-                {"frames_per_scene", config.frames_per_scene},
-                {"image", std::to_string(config.width) + "x" + std::to_string(config.height)}}},
+      {"data", training_rooms_record(config, "synthetic rooms (core/dataset_synth.h)")},
       {"config", config.to_json()},
       {"final_metrics", {{"epochs", r.epochs_done},
                          {"loss", last(r.epoch_loss)},

@@ -10,6 +10,7 @@
 
 #include "cli/common/app.h"
 #include "cli/common/sidecar.h"
+#include "cli/train/training_sidecar.h"
 #include "cli/common/weights.h"
 #include "core/base/error.h"
 #include "core/base/file_util.h"
@@ -48,11 +49,7 @@ void run_train_vl_encoder(const AppState& state, const TrainEncoderOptions& o) {
     sidecar.update({
         {"level", l},
         {"decoder", {{"file", recorded_path(decoder_path)}, {"content_hash", module_content_hash(*decoder)}}},
-        {"data", {{"kind", "synthetic rooms with simulated per-mask VL features (core/synth/semantics.h)"},
-                  {"train_seeds", config.seeds_json()},
-                  {"evaluation_seeds", "0..99 (never used for training)"},
-                  {"frames_per_scene", config.frames_per_scene},
-                  {"image", std::to_string(config.width) + "x" + std::to_string(config.height)}}},
+        {"data", training_rooms_record(config, "synthetic rooms with simulated per-mask VL features (core/synth/semantics.h)")},
         {"config", config.to_json()},
         {"final_metrics", {{"epochs", r.epochs_done},
                            {"loss", r.epoch_loss.empty() ? Json(nullptr) : Json(r.epoch_loss.back())},
@@ -93,11 +90,7 @@ void run_train_encoder(const AppState& state, const TrainEncoderOptions& o) {
     sidecar.update({
         {"level", l},
         {"decoder", {{"file", recorded_path(decoder_path)}, {"content_hash", module_content_hash(*decoder)}}},
-        {"data", {{"kind", "synthetic rooms (core/dataset_synth.h)"},
-                  {"train_seeds", config.seeds_json()},
-                  {"evaluation_seeds", "0..99 (never used for training)"},
-                  {"frames_per_scene", config.frames_per_scene},
-                  {"image", std::to_string(config.width) + "x" + std::to_string(config.height)}}},
+        {"data", training_rooms_record(config, "synthetic rooms (core/dataset_synth.h)")},
         {"config", config.to_json()},
         {"final_metrics", {{"epochs", loss.size()},
                            {"loss", loss.empty() ? Json(nullptr) : Json(loss.back())},
