@@ -32,4 +32,12 @@ Json open_checkpoint(const std::string& path, const std::string& what,
   }
 }
 
+void require_checkpoint_meta(const Json& meta, const char* key, const Json& expected, const std::string& what,
+                             const std::string& where) {
+  const Json found = meta.value(key, Json());
+  if (found != expected) {
+    throw Error(where + " was made with " + what + " " + found.dump() + ", the config asks for " + expected.dump());
+  }
+}
+
 }  // namespace higs

@@ -20,4 +20,9 @@ void write_checkpoint(const std::string& path, torch::serialize::OutputArchive& 
 Json open_checkpoint(const std::string& path, const std::string& what,
                      torch::serialize::InputArchive& archive);
 
+// Throws higs::Error "<where> was made with <what> <found>, the config asks
+// for <expected>" when meta[key] differs from `expected` (or is missing).
+void require_checkpoint_meta(const Json& meta, const char* key, const Json& expected, const std::string& what,
+                             const std::string& where);
+
 }  // namespace higs

@@ -36,6 +36,17 @@ std::vector<uint64_t> TrainingRoomsConfig::seeds() const {
   return s;
 }
 
+SynthDatasetConfig TrainingRoomsConfig::room_config(uint64_t seed, bool features) const {
+  SynthDatasetConfig sc = synth;
+  sc.seed = seed;
+  sc.frames = frames_per_scene;
+  sc.features = features;
+  sc.utterances = false;
+  sc.render.width = width;
+  sc.render.height = height;
+  return sc;
+}
+
 Json TrainingRoomsConfig::seeds_json() const {
   Json a = Json::array();
   for (auto x : seeds()) a.push_back(x);
@@ -65,14 +76,7 @@ std::vector<TrainingRoom> render_training_rooms(const TrainingRoomsConfig& c,
   std::vector<TrainingRoom> rooms;
   Progress progress("render rooms", int64_t(seeds.size()));
   for (uint64_t seed : seeds) {
-    SynthDatasetConfig sc = c.synth;
-    sc.seed = seed;
-    sc.frames = c.frames_per_scene;
-    sc.features = false;
-    sc.utterances = false;
-    sc.render.width = c.width;
-    sc.render.height = c.height;
-    const SynthDataset ds(sc);
+    const SynthDataset ds(c.room_config(seed, false));
     TrainingRoom r;
     r.seed = seed;
     r.bank = std::make_unique<RayBank>(sampling.min_depth_m, sampling.max_depth_m);

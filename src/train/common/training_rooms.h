@@ -32,6 +32,9 @@ struct TrainingRoomsConfig {
   void validate(const std::string& path) const;  // throws higs::Error
   std::vector<uint64_t> seeds() const;
   Json seeds_json() const;
+  // The synthetic dataset of room `seed`: the world settings with this
+  // config's frames and image size, no utterances, VL features if asked.
+  SynthDatasetConfig room_config(uint64_t seed, bool features) const;
 };
 
 struct TrainingRoom {

@@ -14,14 +14,7 @@ std::vector<VlTrainingRoom> render_vl_training_rooms(const TrainingRoomsConfig& 
   std::vector<VlTrainingRoom> rooms;
   Progress progress("render VL rooms", int64_t(seeds.size()));
   for (uint64_t seed : seeds) {
-    SynthDatasetConfig sc = c.synth;
-    sc.seed = seed;
-    sc.frames = c.frames_per_scene;
-    sc.features = true;
-    sc.utterances = false;
-    sc.render.width = c.width;
-    sc.render.height = c.height;
-    const SynthDataset ds(sc);
+    const SynthDataset ds(c.room_config(seed, true));
     VlTrainingRoom r;
     r.seed = seed;
     r.bank = std::make_unique<FeatureBank>(s.holdout_fraction, s.seed + seed);

@@ -62,14 +62,8 @@ int vlt_load_checkpoint(const std::string& path, VlDecoder& decoder, torch::opti
   const std::string where = "checkpoint '" + path + "'";
   torch::serialize::InputArchive ar;
   const Json meta = open_checkpoint(path, "VL-decoder-training", ar);
-  if (meta.at("seeds") != c.seeds_json()) {
-    throw Error(where + " was made with room seeds " + meta.at("seeds").dump() + ", the config asks for " +
-                c.seeds_json().dump());
-  }
-  if (meta.at("decoder") != c.decoder.to_json()) {
-    throw Error(where + " holds VL decoder " + meta.at("decoder").dump() + ", the config asks for " +
-                c.decoder.to_json().dump());
-  }
+  require_checkpoint_meta(meta, "seeds", c.seeds_json(), "room seeds", where);
+  require_checkpoint_meta(meta, "decoder", c.decoder.to_json(), "VL decoder", where);
   try {
     torch::serialize::InputArchive dec, dopt;
     ar.read("decoder", dec);

@@ -41,9 +41,8 @@ int vle_load(const std::string& path, std::vector<VlEncoder>& enc, torch::optim:
   const std::string where = "checkpoint '" + path + "'";
   torch::serialize::InputArchive ar;
   const Json meta = open_checkpoint(path, "VL-encoder-training", ar);
-  if (meta.at("seeds") != c.seeds_json() || meta.at("encoder") != c.encoder.to_json()) {
-    throw Error(where + " was made with other rooms or another encoder configuration");
-  }
+  require_checkpoint_meta(meta, "seeds", c.seeds_json(), "room seeds", where);
+  require_checkpoint_meta(meta, "encoder", c.encoder.to_json(), "VL encoder", where);
   try {
     for (size_t l = 0; l < enc.size(); ++l) {
       torch::serialize::InputArchive e;
