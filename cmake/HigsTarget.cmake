@@ -25,6 +25,9 @@ function(higs_target_defaults target)
   target_compile_features(${target} PUBLIC cxx_std_17)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  # OpenMP for at::parallel_for (see the top-level CMakeLists.txt); the same
+  # flag on the precompiled header and on every unit that reuses it.
+  target_link_libraries(${target} PUBLIC OpenMP::OpenMP_CXX)
   if(HIGS_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

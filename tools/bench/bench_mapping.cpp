@@ -163,6 +163,8 @@ higs::Json summarise(const std::vector<Row>& rows) {
   // Paired ratios over the rooms where both methods ran.
   double t_higs = 0, t_mlp = 0, c_higs = 0, c_mlp = 0, worst_memory = 0;
   int paired = 0, memory_pairs = 0;
+  double vbg_map = 0, vbg_mesh = 0, vbg_memory = 0;  // HIGS / Open3D VoxelBlockGrid 2 cm
+  int vbg_pairs = 0;
   for (const auto& [scene, m] : by_scene) {
     if (m.count("higs") && m.count("mlp")) {
       ++paired;
@@ -172,6 +174,13 @@ higs::Json summarise(const std::vector<Row>& rows) {
     if (m.count("higs") && m.count("tsdf_2cm")) {
       ++memory_pairs;
       worst_memory = std::max(worst_memory, m.at("higs")->memory_bytes / m.at("tsdf_2cm")->memory_bytes);
+    }
+    if (m.count("higs") && m.count("open3d_vbg_2cm")) {
+      const Row& h = *m.at("higs");
+      const Row& v = *m.at("open3d_vbg_2cm");
+      ++vbg_pairs;
+      vbg_map += h.map_s / v.map_s, vbg_mesh += h.mesh_s / v.mesh_s;
+      vbg_memory = std::max(vbg_memory, h.memory_bytes / v.memory_bytes);
     }
   }
   std::printf("\ntargets (synthetic rooms)\n");
@@ -197,6 +206,17 @@ higs::Json summarise(const std::vector<Row>& rows) {
                 worst_memory <= 0.1 ? "met" : "MISSED");
     s["targets"]["worst_memory_ratio_vs_tsdf_2cm"] = worst_memory;
     s["targets"]["memory_met"] = worst_memory <= 0.1;
+  }
+  if (vbg_pairs > 0) {
+    const double t = vbg_map / vbg_pairs, me = vbg_mesh / vbg_pairs;
+    std::printf("  HIGS / Open3D VoxelBlockGrid 2 cm over %d rooms: mapping time %.2fx (<= 2), meshing time %.2fx, "
+                "memory %.3f worst room (<= 0.1): %s\n",
+                vbg_pairs, t, me, vbg_memory, t <= 2 && vbg_memory <= 0.1 ? "met" : "MISSED");
+    s["targets"]["vbg_rooms"] = vbg_pairs;
+    s["targets"]["map_time_ratio_vs_vbg_2cm"] = t;
+    s["targets"]["mesh_time_ratio_vs_vbg_2cm"] = me;
+    s["targets"]["worst_memory_ratio_vs_vbg_2cm"] = vbg_memory;
+    s["targets"]["vbg_met"] = t <= 2 && vbg_memory <= 0.1;
   }
   std::fflush(stdout);
   return s;
@@ -338,13 +358,25 @@ int main(int argc, char** argv) {
             std::printf("%-16s open3d skipped: %s\n", scene.name.c_str(), o3d.skipped.c_str());
             continue;
           }
+          // Both of Open3D's pipelines; memory is the VoxelBlockGrid's
+          // allocated blocks for both (the scalable volume allocates the same
+          // 8^3-voxel blocks, with colour fields besides).
           Row ro;
-          ro.method = "open3d_" + r.method;
+          ro.method = "open3d_scalable_" + std::string(name + 5);
           ro.map_s = o3d.scalable_fusion_s;
+          ro.mesh_s = o3d.scalable_mesh_s;
           ro.memory_bytes = double(o3d.block_memory_bytes);
           ro.extra = {{"blocks", o3d.blocks}, {"fusion", "ScalableTSDFVolume"},
                       {"memory", "VoxelBlockGrid 8^3 blocks x (tsdf + weight float32)"}};
           finish(ro, o3d.mesh, {}, {});
+          Row rv;
+          rv.method = "open3d_vbg_" + std::string(name + 5);
+          rv.map_s = o3d.vbg_fusion_s;
+          rv.mesh_s = o3d.vbg_mesh_s;
+          rv.memory_bytes = double(o3d.block_memory_bytes);
+          rv.extra = {{"blocks", o3d.blocks}, {"fusion", "t.geometry.VoxelBlockGrid, 8^3 blocks"},
+                      {"memory", "allocated blocks x 8^3 x (tsdf + weight float32)"}};
+          finish(rv, o3d.vbg_mesh, {}, {});
         }
       }
       if (phase == 1 && wants(o, "mlp")) {

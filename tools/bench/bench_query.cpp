@@ -1,5 +1,6 @@
 // Fused hierarchical grid query vs the tensor-op reference, forward + backward
-// (gradients to the features of every level and to the points), on
+// (gradients to the features of every level and to the points; and to the
+// features only, as mapping asks), on
 //   (a) a dense geometry grid: 2 levels (0.5 m, 0.1 m) x 4 features over 10 x 10 x 4 m;
 //   (b) a sparse vision-language grid: 2 levels (0.5 m, 0.1 m) x 64 features
 //       allocated within 0.2 m of a synthetic surface (floor, two walls, a sphere).
@@ -87,10 +88,11 @@ Scene make_scene(bool sparse, int64_t n_points) {
   return s;
 }
 
-// One forward + backward of the chosen variant.
-void pass(Scene& s, bool fused, const torch::Tensor& points) {
+// One forward + backward of the chosen variant; points_grad = false is the
+// mapping case (gradients to the features only).
+void pass(Scene& s, bool fused, const torch::Tensor& points, bool points_grad = true) {
   for (auto& p : s.grid->parameters()) p.mutable_grad() = torch::Tensor();
-  torch::Tensor p = points.detach().requires_grad_(true);
+  torch::Tensor p = points.detach().requires_grad_(points_grad);
   const torch::Tensor out = fused ? s.grid->query(p)
                                   : higs::grid_query_reference(p, s.grid->spec(), s.grid->features(),
                                                                s.grid->indices());
@@ -101,16 +103,19 @@ using higs::bench::median;
 using higs::bench::seconds_since;
 
 struct Timing {
-  double train_s, forward_s;
+  double train_s, forward_s, features_only_s;
 };
 
 Timing time_variant(Scene& s, bool fused, int repeats) {
   pass(s, fused, s.points);  // warm-up
-  std::vector<double> train, fwd;
+  std::vector<double> train, fwd, feat;
   for (int r = 0; r < repeats; ++r) {
     auto t0 = std::chrono::steady_clock::now();
     pass(s, fused, s.points);
     train.push_back(seconds_since(t0));
+    t0 = std::chrono::steady_clock::now();
+    pass(s, fused, s.points, false);
+    feat.push_back(seconds_since(t0));
     torch::NoGradGuard g;
     t0 = std::chrono::steady_clock::now();
     const torch::Tensor out = fused ? s.grid->query(s.points)
@@ -118,7 +123,7 @@ Timing time_variant(Scene& s, bool fused, int repeats) {
                                                                  s.grid->features(), s.grid->indices());
     fwd.push_back(seconds_since(t0));
   }
-  return {median(train), median(fwd)};
+  return {median(train), median(fwd), median(feat)};
 }
 
 int64_t status_kb(const char* key) {
@@ -184,8 +189,9 @@ int main(int argc, char** argv) {
     Json result = {{"points", n_points}, {"threads", threads}, {"repeats", repeats}};
     std::printf("bench_query: %lld points, %d threads, median of %d\n",
                 static_cast<long long>(n_points), threads, repeats);
-    std::printf("%-7s %-10s %14s %14s %9s %14s %10s\n", "scene", "variant", "fwd+bwd pts/s",
-                "fwd pts/s", "speedup", "peak MB", "grid MB");
+    std::printf("%-7s %-10s %14s %14s %14s %9s %9s %10s %8s\n", "scene", "variant", "fwd+bwd pts/s",
+                "feat-bwd pts/s", "fwd pts/s", "speedup", "fwd spd", "peak MB", "grid MB");
+    Json targets = Json::object();
     for (const bool sparse : {false, true}) {
       const std::string name = sparse ? "sparse" : "dense";
       Scene s = make_scene(sparse, n_points);
@@ -195,13 +201,23 @@ int main(int argc, char** argv) {
       const int64_t mr = child_peak_bytes(name + "_reference", n_points, threads);
       const double grid_mb = s.grid->total_memory_bytes() / 1e6;
       const double n = static_cast<double>(n_points);
-      std::printf("%-7s %-10s %14.3e %14.3e %9s %14.1f %10.1f\n", name.c_str(), "fused",
-                  n / tf.train_s, n / tf.forward_s, "", mf / 1e6, grid_mb);
-      std::printf("%-7s %-10s %14.3e %14.3e %8.2fx %14.1f %10s\n", name.c_str(), "reference",
-                  n / tr.train_s, n / tr.forward_s, tr.train_s / tf.train_s, mr / 1e6, "");
+      std::printf("%-7s %-10s %14.3e %14.3e %14.3e %9s %9s %10.1f %8.1f\n", name.c_str(), "fused",
+                  n / tf.train_s, n / tf.features_only_s, n / tf.forward_s, "", "", mf / 1e6, grid_mb);
+      std::printf("%-7s %-10s %14.3e %14.3e %14.3e %8.2fx %8.2fx %10.1f %8s\n", name.c_str(), "reference",
+                  n / tr.train_s, n / tr.features_only_s, n / tr.forward_s, tr.train_s / tf.train_s,
+                  tr.forward_s / tf.forward_s, mr / 1e6, "");
+      if (!sparse) {
+        targets["dense_fwd_bwd_8M"] = n / tf.train_s >= 8e6;
+        targets["dense_fwd_bwd_5x"] = tr.train_s / tf.train_s >= 5;
+        targets["dense_fwd_3x"] = tr.forward_s / tf.forward_s >= 3;
+      } else {
+        targets["sparse_fwd_bwd_1M"] = n / tf.train_s >= 1e6;
+      }
       Json j = {{"fused_train_s", tf.train_s},     {"reference_train_s", tr.train_s},
                 {"fused_forward_s", tf.forward_s}, {"reference_forward_s", tr.forward_s},
                 {"fused_points_per_s", n / tf.train_s},
+                {"fused_features_only_s", tf.features_only_s},
+                {"reference_features_only_s", tr.features_only_s},
                 {"reference_points_per_s", n / tr.train_s},
                 {"forward_speedup", tr.forward_s / tf.forward_s},
                 {"fused_peak_bytes", mf},          {"reference_peak_bytes", mr},
@@ -217,6 +233,13 @@ int main(int argc, char** argv) {
       result[name] = j;
       result[name + "_speedup"] = tr.train_s / tf.train_s;
     }
+    std::printf("targets: dense fwd+bwd >= 8 Mpts/s %s, >= 5x reference %s, fwd >= 3x reference %s; "
+                "sparse fwd+bwd >= 1 Mpts/s %s\n",
+                targets["dense_fwd_bwd_8M"].get<bool>() ? "met" : "MISSED",
+                targets["dense_fwd_bwd_5x"].get<bool>() ? "met" : "MISSED",
+                targets["dense_fwd_3x"].get<bool>() ? "met" : "MISSED",
+                targets["sparse_fwd_bwd_1M"].get<bool>() ? "met" : "MISSED");
+    result["targets"] = targets;
     higs::bench::write_json(bo.json_file, result);
     return 0;
   });

@@ -98,12 +98,13 @@ Open3dTsdf run_open3d_tsdf(const Dataset& ds, double voxel_size_m, double trunca
   }
   const std::string tag = std::to_string(static_cast<int>(voxel_size_m * 1000 + 0.5)) + "mm";
   const fs::path mesh = fs::path(work_dir) / ("open3d_" + tag + ".ply");
+  const fs::path vbg_mesh = fs::path(work_dir) / ("open3d_vbg_" + tag + ".ply");
   const fs::path json = fs::path(work_dir) / ("open3d_" + tag + ".json");
   char args[256];
   std::snprintf(args, sizeof(args), " --voxel %.6f --trunc %.6f --max-depth %.3f", voxel_size_m,
                 truncation_m, max_depth_m);
   const std::string cmd = python() + " '" + script + "' --dataset '" + dir.string() + "'" + args + " --mesh '" +
-                          mesh.string() + "' --json '" + json.string() + "'";
+                          mesh.string() + "' --vbg-mesh '" + vbg_mesh.string() + "' --json '" + json.string() + "'";
   const int status = std::system(cmd.c_str());
   if (status != 0) {
     r.skipped = WIFEXITED(status) && WEXITSTATUS(status) == 3 ? "python3 has no open3d module"
@@ -112,10 +113,16 @@ Open3dTsdf run_open3d_tsdf(const Dataset& ds, double voxel_size_m, double trunca
   }
   const Json j = load_json_file(json.string());
   r.available = true;
-  r.scalable_fusion_s = j.at("scalable").at("fusion_s").get<double>();
-  r.blocks = j.at("voxel_block_grid").at("blocks").get<int64_t>();
-  r.block_memory_bytes = j.at("voxel_block_grid").at("memory_bytes").get<int64_t>();
+  const Json& sc = j.at("scalable");
+  const Json& vbg = j.at("voxel_block_grid");
+  r.scalable_fusion_s = sc.at("fusion_s").get<double>();
+  r.scalable_mesh_s = sc.at("mesh_s").get<double>();
+  r.vbg_fusion_s = vbg.at("fusion_s").get<double>();
+  r.vbg_mesh_s = vbg.at("mesh_s").get<double>();
+  r.blocks = vbg.at("blocks").get<int64_t>();
+  r.block_memory_bytes = vbg.at("memory_bytes").get<int64_t>();
   r.mesh = read_ply(mesh.string());
+  r.vbg_mesh = read_ply(vbg_mesh.string());
   return r;
 }
 

@@ -55,7 +55,11 @@ struct Open3dTsdf {
   bool available = false;
   std::string skipped;
   double scalable_fusion_s = 0;  // ScalableTSDFVolume integration time
+  double scalable_mesh_s = 0;    // its marching cubes
   TriangleMesh mesh;             // ScalableTSDFVolume's mesh (world frame)
+  double vbg_fusion_s = 0;       // VoxelBlockGrid integration time (block allocation included)
+  double vbg_mesh_s = 0;         // its extract_triangle_mesh
+  TriangleMesh vbg_mesh;         // VoxelBlockGrid's mesh (world frame)
   int64_t blocks = 0;            // 8^3 blocks VoxelBlockGrid allocates
   int64_t block_memory_bytes = 0;  // blocks x 8^3 x (tsdf + weight float32)
 };

@@ -6,15 +6,17 @@ Reads the folder `higs_infer synth` writes (intrinsics.json, poses.txt as TUM
 T_world_cam, depth/NNNNNN.png in millimetres) and fuses it twice:
 
 - pipelines.integration.ScalableTSDFVolume (the legacy pipeline most users
-  run): its mesh goes to --mesh, its fusion time to the JSON;
+  run): its mesh goes to --mesh, its fusion and meshing times to the JSON;
 - t.geometry.VoxelBlockGrid with 8^3-voxel blocks, float32 tsdf + weight (the
-  layout of Open3D's tensor pipeline and of voxblox): the number of blocks it
-  allocates, so the C++ bench can compare its own block count.
+  layout of Open3D's tensor pipeline and of voxblox): its fusion time, its
+  mesh (--vbg-mesh, extract_triangle_mesh with Open3D's default weight
+  threshold 3), its meshing time and the number of blocks it allocates.
 
-Writes --json: {"scalable": {"fusion_s", "faces"}, "voxel_block_grid":
-{"fusion_s", "blocks", "block_resolution", "memory_bytes"}}; memory = blocks x
-8^3 voxels x 8 bytes (tsdf + weight), the same payload accounting as the C++
-figure. Exit code 3 when open3d cannot be imported.
+Writes --json: {"scalable": {"fusion_s", "mesh_s", "faces"}, "voxel_block_grid":
+{"fusion_s", "mesh_s", "faces", "blocks", "block_resolution", "memory_bytes"}};
+memory = blocks x 8^3 voxels x 8 bytes (tsdf + weight), the same payload
+accounting as the C++ figure. Open3D runs on all cores (its own thread pool).
+Exit code 3 when open3d cannot be imported.
 """
 import argparse
 import json
@@ -54,6 +56,7 @@ def main():
     ap.add_argument('--trunc', type=float, required=True, help='truncation distance (m)')
     ap.add_argument('--max-depth', type=float, default=10.0, help='depths beyond are ignored (m)')
     ap.add_argument('--mesh', required=True, help='output mesh (.ply) of ScalableTSDFVolume')
+    ap.add_argument('--vbg-mesh', required=True, help='output mesh (.ply) of VoxelBlockGrid')
     ap.add_argument('--json', required=True, help='output results (.json)')
     a = ap.parse_args()
 
@@ -74,7 +77,9 @@ def main():
             grey, d, depth_scale=1000.0, depth_trunc=a.max_depth, convert_rgb_to_intensity=False)
         vol.integrate(rgbd, intr, np.linalg.inv(T))  # extrinsic: world -> camera
     scalable_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
     mesh = vol.extract_triangle_mesh()
+    scalable_mesh_s = time.perf_counter() - t0
     o3d.io.write_triangle_mesh(a.mesh, mesh)
 
     # Tensor voxel block grid, 8^3 blocks: the allocation count.
@@ -91,9 +96,14 @@ def main():
         vbg.integrate(coords, depth, K, ext, 1000.0, a.max_depth, a.trunc / a.voxel)
     vbg_s = time.perf_counter() - t0
     blocks = int(vbg.hashmap().size())
+    t0 = time.perf_counter()
+    vbg_mesh = vbg.extract_triangle_mesh().to_legacy()
+    vbg_mesh_s = time.perf_counter() - t0
+    o3d.io.write_triangle_mesh(a.vbg_mesh, vbg_mesh)
 
-    out = {'scalable': {'fusion_s': scalable_s, 'faces': len(mesh.triangles)},
-           'voxel_block_grid': {'fusion_s': vbg_s, 'blocks': blocks, 'block_resolution': 8,
+    out = {'scalable': {'fusion_s': scalable_s, 'mesh_s': scalable_mesh_s, 'faces': len(mesh.triangles)},
+           'voxel_block_grid': {'fusion_s': vbg_s, 'mesh_s': vbg_mesh_s, 'faces': len(vbg_mesh.triangles),
+                                'blocks': blocks, 'block_resolution': 8,
                                 'memory_bytes': blocks * 8 ** 3 * 8},
            'open3d_version': o3d.__version__, 'frames': len(poses)}
     with open(a.json, 'w') as f:

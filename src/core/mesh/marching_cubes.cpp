@@ -17,6 +17,10 @@ namespace {
 
 // Lattices with more points than this report progress.
 constexpr int64_t kProgressMinPoints = int64_t{1} << 22;
+// Points per call of the SDF function at most: a decoder's activations for
+// 64k points (64 x 4 bytes each, 16 MB) stay below glibc's mmap threshold and
+// are reused between calls instead of being mapped and faulted in anew.
+constexpr size_t kEvalBatch = size_t{1} << 16;
 
 struct Lattice {
   Eigen::Vector3d origin;
@@ -159,6 +163,44 @@ TriangleMesh march(const Lattice& lat, const LayerFill& fill, int64_t layers_per
   return mesh;
 }
 
+// Which lattice points lie in a flagged cell of a CellMask: per axis, the
+// mask cell holding each lattice coordinate is precomputed (-1 = outside the
+// mask; a point on the mask's upper face belongs to the last cell), so a
+// query is three table reads and one flag read.
+class LatticeNeed {
+ public:
+  LatticeNeed(const Lattice& lat, const CellMask& mask) : lat_(lat), mask_(mask) {
+    TORCH_CHECK(mask.voxel_size_m > 0 && mask.origin.allFinite(), "extract_mesh: cell mask needs a voxel size > 0");
+    TORCH_CHECK(static_cast<int64_t>(mask.flags.size()) == mask.cells[0] * mask.cells[1] * mask.cells[2],
+                "extract_mesh: cell mask has ", mask.flags.size(), " flags for ", mask.cells[0], "x",
+                mask.cells[1], "x", mask.cells[2], " cells");
+    const int64_t dims[3] = {lat.nx, lat.ny, lat.nz};
+    for (int a = 0; a < 3; ++a) {
+      cell_of_[a].resize(size_t(dims[a]));
+      for (int64_t i = 0; i < dims[a]; ++i) {
+        const double u = (lat.origin[a] + double(i) * lat.voxel - mask.origin[a]) / mask.voxel_size_m;
+        const int64_t c = static_cast<int64_t>(std::floor(u + 1e-9));
+        cell_of_[a][size_t(i)] = c >= 0 && c <= mask.cells[a] ? std::min(c, mask.cells[a] - 1) : -1;
+      }
+    }
+  }
+
+  // g: lattice point index z * nx*ny + y * nx + x.
+  bool needed(int64_t g) const {
+    const int64_t n = lat_.layer_size();
+    const int64_t cx = cell_of_[0][size_t(g % lat_.nx)];
+    const int64_t cy = cell_of_[1][size_t((g % n) / lat_.nx)];
+    const int64_t cz = cell_of_[2][size_t(g / n)];
+    if (cx < 0 || cy < 0 || cz < 0) return false;
+    return mask_.flags[size_t((cx * mask_.cells[1] + cy) * mask_.cells[2] + cz)] != 0;
+  }
+
+ private:
+  const Lattice& lat_;
+  const CellMask& mask_;
+  std::vector<int64_t> cell_of_[3];
+};
+
 }  // namespace
 
 MarchingCubesConfig MarchingCubesConfig::from_json(const Json& j, const std::string& path) {
@@ -189,7 +231,8 @@ void MarchingCubesConfig::validate(const std::string& path) const {
 }
 
 TriangleMesh extract_mesh(const SdfFunction& sdf_fn, const Eigen::Vector3d& bounds_min,
-                          const Eigen::Vector3d& bounds_max, const MarchingCubesConfig& config) {
+                          const Eigen::Vector3d& bounds_max, const MarchingCubesConfig& config,
+                          const CellMask* cells) {
   config.validate("marching_cubes");
   TORCH_CHECK(sdf_fn, "extract_mesh: empty SDF function");
   TORCH_CHECK(bounds_min.allFinite() && bounds_max.allFinite() &&
@@ -200,47 +243,74 @@ TriangleMesh extract_mesh(const SdfFunction& sdf_fn, const Eigen::Vector3d& boun
   lat.voxel = config.voxel_size_m;
   int64_t dims[3];
   for (int k = 0; k < 3; ++k) {
-    const double cells = (bounds_max[k] - bounds_min[k]) / config.voxel_size_m;
-    dims[k] = static_cast<int64_t>(std::ceil(cells - 1e-9)) + 1;
+    const double n_cells = (bounds_max[k] - bounds_min[k]) / config.voxel_size_m;
+    dims[k] = static_cast<int64_t>(std::ceil(n_cells - 1e-9)) + 1;
   }
   lat.nx = dims[0];
   lat.ny = dims[1];
   lat.nz = dims[2];
   const int64_t n = lat.layer_size();
   const int64_t chunk = config.chunk_vertices;
+  const std::unique_ptr<LatticeNeed> need = cells ? std::make_unique<LatticeNeed>(lat, *cells) : nullptr;
 
-  // Evaluates layers [z0, z1) in batches of at most `chunk` points.
+  // Decodes the lattice points sel[0..k) (indices >= b) into sp/ok, which
+  // hold the values of lattice points b, b+1, ...
+  const auto eval_points = [&](const int64_t* sel, size_t count, int64_t b, float* sp, uint8_t* ok) {
+    const int64_t k = static_cast<int64_t>(count);
+    auto points = torch::empty({k, 3}, torch::kFloat32);
+    float* p = points.data_ptr<float>();
+    at::parallel_for(0, k, 4096, [&](int64_t i0, int64_t i1) {
+      for (int64_t i = i0; i < i1; ++i) {
+        const int64_t g = sel[i], z = g / n, y = (g % n) / lat.nx, x = g % lat.nx;
+        p[3 * i] = static_cast<float>(lat.origin[0] + x * lat.voxel);
+        p[3 * i + 1] = static_cast<float>(lat.origin[1] + y * lat.voxel);
+        p[3 * i + 2] = static_cast<float>(lat.origin[2] + z * lat.voxel);
+      }
+    });
+    SdfBatch out = sdf_fn(points);
+    TORCH_CHECK(out.sdf.defined() && out.sdf.numel() == k, "extract_mesh: SDF function returned ",
+                out.sdf.defined() ? shape_string(out.sdf) : "undefined", " for ", k, " points");
+    auto s = out.sdf.reshape({k}).to(torch::kCPU, torch::kFloat32).contiguous();
+    const float* sv = s.data_ptr<float>();
+    torch::Tensor v;
+    if (out.valid.defined()) {
+      TORCH_CHECK(out.valid.numel() == k, "extract_mesh: valid mask has ", shape_string(out.valid),
+                  ", expected ", k, " elements");
+      v = out.valid.reshape({k}).to(torch::kCPU, torch::kBool).contiguous();
+    }
+    const bool* vp = v.defined() ? v.data_ptr<bool>() : nullptr;
+    for (int64_t i = 0; i < k; ++i) {
+      const int64_t o = sel[i] - b;
+      sp[o] = sv[i];
+      ok[o] = (!vp || vp[i]) && std::isfinite(sv[i]) ? 1 : 0;
+    }
+  };
+
+  // Evaluates the needed points of layers [z0, z1) in batches of at most
+  // `chunk` lattice points; the others are invalid.
   LayerFill fill = [&](int64_t z0, int64_t z1, float* sdf_out, uint8_t* valid_out) {
     const int64_t begin = z0 * n, end = z1 * n;
+    std::vector<int64_t> sel;
+    std::vector<uint8_t> needed;
     for (int64_t b = begin; b < end; b += chunk) {
       const int64_t m = std::min(chunk, end - b);
-      auto points = torch::empty({m, 3}, torch::kFloat32);
-      float* p = points.data_ptr<float>();
-      at::parallel_for(0, m, 4096, [&](int64_t i0, int64_t i1) {
-        for (int64_t i = i0; i < i1; ++i) {
-          const int64_t g = b + i, z = g / n, y = (g % n) / lat.nx, x = g % lat.nx;
-          p[3 * i] = static_cast<float>(lat.origin[0] + x * lat.voxel);
-          p[3 * i + 1] = static_cast<float>(lat.origin[1] + y * lat.voxel);
-          p[3 * i + 2] = static_cast<float>(lat.origin[2] + z * lat.voxel);
-        }
-      });
-      SdfBatch out = sdf_fn(points);
-      TORCH_CHECK(out.sdf.defined() && out.sdf.numel() == m, "extract_mesh: SDF function returned ",
-                  out.sdf.defined() ? shape_string(out.sdf) : "undefined", " for ", m, " points");
-      auto s = out.sdf.reshape({m}).to(torch::kCPU, torch::kFloat32).contiguous();
-      std::copy_n(s.data_ptr<float>(), m, sdf_out + (b - begin));
+      float* sp = sdf_out + (b - begin);
       uint8_t* ok = valid_out + (b - begin);
-      if (out.valid.defined()) {
-        TORCH_CHECK(out.valid.numel() == m, "extract_mesh: valid mask has ",
-                    shape_string(out.valid), ", expected ", m, " elements");
-        auto v = out.valid.reshape({m}).to(torch::kCPU, torch::kBool).contiguous();
-        const bool* vp = v.data_ptr<bool>();
-        for (int64_t i = 0; i < m; ++i) ok[i] = vp[i] ? 1 : 0;
-      } else {
-        std::fill_n(ok, m, uint8_t{1});
+      needed.assign(size_t(m), 1);
+      if (need) {
+        at::parallel_for(0, m, 16384, [&](int64_t i0, int64_t i1) {
+          for (int64_t i = i0; i < i1; ++i) needed[size_t(i)] = need->needed(b + i) ? 1 : 0;
+        });
       }
-      const float* sp = sdf_out + (b - begin);
-      for (int64_t i = 0; i < m; ++i) ok[i] = ok[i] && std::isfinite(sp[i]);
+      sel.clear();
+      for (int64_t i = 0; i < m; ++i) {
+        if (needed[size_t(i)]) sel.push_back(b + i);
+      }
+      std::fill_n(sp, m, 1.0f);
+      std::fill_n(ok, m, uint8_t{0});
+      for (size_t s0 = 0; s0 < sel.size(); s0 += kEvalBatch) {
+        eval_points(sel.data() + s0, std::min(sel.size() - s0, kEvalBatch), b, sp, ok);
+      }
     }
   };
   const int64_t layers_per_fill = std::max<int64_t>(1, chunk / n);

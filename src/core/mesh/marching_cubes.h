@@ -8,6 +8,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "core/base/config.h"
 #include "core/mesh/mesh.h"
@@ -42,8 +43,22 @@ struct MarchingCubesConfig {
 // faces [F,3] int64 counter-clockwise seen from the positive side (face
 // normals point towards increasing SDF), normals [V,3] when requested.
 // The result does not depend on chunk_vertices.
+//
+// With `cells`, the field is evaluated only at lattice points inside a
+// flagged cell of that (coarser) mask (a point on a cell face belongs to the
+// upper cell, on the mask's upper face to the last one), so only cubes whose
+// 8 corners all lie in flagged cells can produce triangles. The other points
+// are invalid without a call to `sdf`, so the work scales with the flagged
+// region (a band around the surface), not with the box.
+struct CellMask {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // corner of cell (0,0,0)
+  double voxel_size_m = 0.0;
+  int64_t cells[3] = {0, 0, 0};
+  std::vector<uint8_t> flags;  // cells[0]*cells[1]*cells[2], cell (x,y,z) at (x*cells[1] + y)*cells[2] + z
+};
 TriangleMesh extract_mesh(const SdfFunction& sdf, const Eigen::Vector3d& bounds_min,
-                          const Eigen::Vector3d& bounds_max, const MarchingCubesConfig& config);
+                          const Eigen::Vector3d& bounds_max, const MarchingCubesConfig& config,
+                          const CellMask* cells = nullptr);
 
 // Same surface from a dense lattice already in memory.
 // sdf: [nx,ny,nz] float32 indexed (x,y,z); valid: [nx,ny,nz] bool or undefined.

@@ -94,33 +94,24 @@ TriangleMesh extract_field_mesh(const PointFunction& sdf_fn, const GridSpec& spe
   // Coarse decode, then per-cell flags [X-1,Y-1,Z-1] via 2x2x2 pooling.
   const auto sdf = sdf_fn(lattice_points(coarse.bounds_min, v, r)).reshape({1, 1, r[0], r[1], r[2]});
   const auto near = ((sdf - config.iso).abs() < band).to(torch::kFloat32);
-  auto cell_near = torch::max_pool3d(near, {2, 2, 2}, {1, 1, 1});
-  cell_near = torch::max_pool3d(cell_near, {3, 3, 3}, {1, 1, 1}, {1, 1, 1});  // one-cell dilation
+  // Not dilated: a cell that holds surface has a corner within half its
+  // diagonal (0.87 voxel) of it, so the default band of two voxels keeps it
+  // for fields up to ~2.3 m per m steep. (A one-cell dilation, as this mesher
+  // had before, gave the identical mesh of the demo room at 1.3x the time.)
+  const auto cell_near = torch::max_pool3d(near, {2, 2, 2}, {1, 1, 1});
   torch::Tensor cell_obs = torch::ones_like(cell_near);
   if (observed) {
     const auto obs = observed->level_features(0).detach().reshape({1, 1, r[0], r[1], r[2]});
     cell_obs = -torch::max_pool3d(-(obs > 0.5).to(torch::kFloat32), {2, 2, 2}, {1, 1, 1});
   }
-  const auto candidate = (cell_near > 0.5).logical_and(cell_obs > 0.5).reshape({-1}).contiguous();
-  const std::array<int64_t, 3> cells{r[0] - 1, r[1] - 1, r[2] - 1};
-  const auto origin = torch::tensor({float(spec.bounds_min.x()), float(spec.bounds_min.y()),
-                                     float(spec.bounds_min.z())});
-  const auto last = torch::tensor({cells[0] - 1, cells[1] - 1, cells[2] - 1}, torch::kInt64);
-
-  const SdfFunction fn = [&](const torch::Tensor& points) {
-    auto c = ((points - origin) / float(v)).floor().to(torch::kInt64);
-    const auto inside = (c >= 0).all(1).logical_and((c <= last + 1).all(1));
-    c = torch::minimum(c.clamp_min(0), last);
-    const auto idx = c.select(1, 0) * (cells[1] * cells[2]) + c.select(1, 1) * cells[2] + c.select(1, 2);
-    const auto valid = candidate.index_select(0, idx).logical_and(inside);
-    SdfBatch b;
-    b.sdf = torch::ones({points.size(0)}, torch::kFloat32);
-    const auto sel = valid.nonzero().squeeze(1);
-    if (sel.size(0) > 0) b.sdf.index_put_({sel}, sdf_fn(points.index_select(0, sel)));
-    b.valid = valid;
-    return b;
-  };
-  return extract_mesh(fn, spec.bounds_min, spec.bounds_max, config);
+  const auto candidate = (cell_near > 0.5).logical_and(cell_obs > 0.5).reshape({-1}).to(torch::kUInt8).contiguous();
+  CellMask mask;
+  mask.origin = spec.bounds_min;
+  mask.voxel_size_m = v;
+  for (int a = 0; a < 3; ++a) mask.cells[a] = r[size_t(a)] - 1;
+  mask.flags.assign(candidate.data_ptr<uint8_t>(), candidate.data_ptr<uint8_t>() + candidate.numel());
+  const SdfFunction fn = [&](const torch::Tensor& points) { return SdfBatch{sdf_fn(points), torch::Tensor()}; };
+  return extract_mesh(fn, spec.bounds_min, spec.bounds_max, config, &mask);
 }
 
 }  // namespace higs

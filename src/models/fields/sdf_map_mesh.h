@@ -1,11 +1,13 @@
 // The one mesher of SDF maps and other fields: marching cubes
 // (core/mesh/marching_cubes.h) limited to observed space and made cheap. The
 // field is first decoded at the vertices of a coarse lattice (the observed
-// grid's, 0.1 m by default); only cells that are observed (all 8 vertices
-// marked) and near the level set (some vertex within band_m of it, dilated by
-// one cell) are decoded at the fine marching-cubes lattice. Everything else
-// is invalid, so it yields no triangles: it is either unobserved or too far
-// from the surface to hold one. `higs_infer map`, `higs_infer mesh` and the
+// grid's, 0.1 m by default); only the fine marching-cubes lattice points in
+// cells that are observed (all 8 vertices marked) and near the level set
+// (some vertex within band_m of it) are decoded, in batches through the
+// fused grid query without autograd. Everything else is invalid, so it
+// yields no triangles: it is either unobserved or too far from the surface
+// to hold one. The work grows with the surface area, not with the box.
+// `higs_infer map`, `higs_infer mesh` and the
 // benchmarks all mesh through here, so they give the same mesh of one map.
 #pragma once
 #include "core/base/point_function.h"

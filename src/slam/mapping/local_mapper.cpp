@@ -9,6 +9,7 @@
 #include "core/base/error.h"
 #include "core/base/clock.h"
 #include "slam/sdf/observed_grid.h"
+#include "slam/sdf/row_adam.h"
 #include "slam/mapping/sdf_encoder_init.h"
 #include "slam/semantics/vl_encoder_init.h"
 #include "slam/semantics/vl_loss.h"
@@ -24,6 +25,7 @@ LocalMappingConfig LocalMappingConfig::from_json(const Json& j, const std::strin
   r.get("observed_voxel_m", c.observed_voxel_m);
   r.get("initialisation", c.initialisation);
   r.get("decoder_learning_rate", c.decoder_learning_rate);
+  r.get("grid_optimiser", c.grid_optimiser);
   r.section("grid", c.grid);
   r.section("init", c.init);
   r.section("vl", c.vl);
@@ -38,6 +40,7 @@ Json LocalMappingConfig::to_json() const {
             {"observed_voxel_m", observed_voxel_m},
             {"initialisation", initialisation},
             {"decoder_learning_rate", decoder_learning_rate},
+            {"grid_optimiser", grid_optimiser},
             {"grid", grid.to_json()},
             {"init", init.to_json()},
             {"vl", vl.to_json()}};
@@ -58,6 +61,8 @@ void LocalMappingConfig::validate(const std::string& path) const {
                  p + "initialisation", "must be \"full\", \"no-e\" or \"no-ed\"", initialisation);
   config_require(std::isfinite(decoder_learning_rate) && decoder_learning_rate > 0,
                  p + "decoder_learning_rate", "must be > 0", decoder_learning_rate);
+  config_require(grid_optimiser == "lazy_adam" || grid_optimiser == "adam", p + "grid_optimiser",
+                 "must be \"lazy_adam\" or \"adam\"", grid_optimiser);
   grid.validate(p + "grid");
   init.validate(p + "init");
   vl.validate(p + "vl");
@@ -119,12 +124,9 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
   const double obs_voxel =
       c.observed_voxel_m > 0 ? c.observed_voxel_m : spec.levels.back().voxel_size_m;
   ObservedGridBuilder observed(spec, obs_voxel);
-  std::vector<torch::optim::OptimizerParamGroup> groups;
-  groups.emplace_back(grid->parameters(), std::make_unique<torch::optim::AdamOptions>(c.learning_rate));
-  if (train_decoder) {
-    groups.emplace_back(decoder->parameters(),
-                        std::make_unique<torch::optim::AdamOptions>(c.decoder_learning_rate));
-  }
+  std::vector<RowAdamGroup> groups;
+  groups.push_back({grid->parameters(), c.learning_rate, c.grid_optimiser == "lazy_adam"});
+  if (train_decoder) groups.push_back({decoder->parameters(), c.decoder_learning_rate, false});
   // Joint VL mapping (Sec. 3.1): the sparse VL grid over the same bounds,
   // allocated around the lifted points, in the same optimiser.
   const bool map_vl = vl.features != nullptr && vl.features->num_points() > 0;
@@ -146,16 +148,15 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
     if (train_decoder) {
       vl_decoder = VlDecoder(vl_decoder->config());
       vl_decoder->train();
-      groups.emplace_back(vl_decoder->parameters(),
-                          std::make_unique<torch::optim::AdamOptions>(c.decoder_learning_rate));
+      groups.push_back({vl_decoder->parameters(), c.decoder_learning_rate, false});
     } else {
       vl_decoder->eval();
       for (auto& p : vl_decoder->parameters()) p.set_requires_grad(false);
     }
-    groups.emplace_back(out.vl_grid->parameters(), std::make_unique<torch::optim::AdamOptions>(c.vl.learning_rate));
+    groups.push_back({out.vl_grid->parameters(), c.vl.learning_rate, c.vl.optimiser == "lazy_adam"});
     out.vl_decoder = vl_decoder;
   }
-  torch::optim::Adam opt(std::move(groups), torch::optim::AdamOptions(c.learning_rate));
+  RowAdam opt(std::move(groups));
   out.timings.setup_s = seconds_since(t0);
 
   if (c.initialisation == "full") {

@@ -46,6 +46,12 @@ struct LocalMappingConfig : SdfFitSchedule {
   //            optimised jointly with them (Adam, decoder_learning_rate).
   std::string initialisation = "full";
   double decoder_learning_rate = 1e-3;  // "no-ed" only (the pre-training step size)
+  // Optimiser of the SDF grid features, both fused (slam/sdf/row_adam.h):
+  // "adam" (every row every step, torch::optim::Adam's update; the default)
+  // or "lazy_adam" (only the rows a step touched; faster, 0.2 cm worse
+  // Chamfer-L1 on the demo room, see row_adam.h). The VL grid has its own
+  // key (vl.optimiser); decoders trained with the map always get "adam".
+  std::string grid_optimiser = "adam";
   GridBuilderConfig grid;
   GridInitConfig init;
   VlMappingConfig vl;  // the joint VL field (used when map_local gets VL input)

@@ -10,6 +10,7 @@
 #include "core/base/error.h"
 #include "core/base/progress.h"
 #include "core/base/clock.h"
+#include "slam/sdf/row_adam.h"
 
 namespace higs {
 namespace {
@@ -113,7 +114,13 @@ void fit_sdf(const RayBank& bank, const SdfPredictor& predict, torch::optim::Opt
         timings.observed_s += seconds_since(t0);
 
         t0 = Clock::now();
-        opt.zero_grad();
+        // RowAdam takes the backward pass's gradient tensors as they are
+        // (no zero-fill, no accumulation pass over the whole grid).
+        if (auto* row_adam = dynamic_cast<RowAdam*>(&opt)) {
+          row_adam->clear_gradients();
+        } else {
+          opt.zero_grad();
+        }
         const SdfLossTerms loss = sdf_loss(predict(s.points), s.bound, c.loss);
         torch::Tensor total = loss.total;
         if (hooks.extra_cost) {

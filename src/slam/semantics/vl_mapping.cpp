@@ -26,6 +26,7 @@ VlMappingConfig VlMappingConfig::from_json(const Json& j, const std::string& pat
   r.get("points_per_frame", c.points_per_frame);
   r.get("weight", c.weight);
   r.get("learning_rate", c.learning_rate);
+  r.get("optimiser", c.optimiser);
   r.get("holdout_fraction", c.holdout_fraction);
   r.section("lifting", c.lifting);
   r.section("init", c.init);
@@ -43,6 +44,7 @@ Json VlMappingConfig::to_json() const {
           {"points_per_frame", points_per_frame},
           {"weight", weight},
           {"learning_rate", learning_rate},
+          {"optimiser", optimiser},
           {"holdout_fraction", holdout_fraction},
           {"lifting", lifting.to_json()},
           {"init", init.to_json()}};
@@ -60,6 +62,8 @@ void VlMappingConfig::validate(const std::string& path) const {
   config_require(std::isfinite(weight) && weight > 0, p + "weight", "must be > 0", weight);
   config_require(std::isfinite(learning_rate) && learning_rate > 0, p + "learning_rate", "must be > 0",
                  learning_rate);
+  config_require(optimiser == "lazy_adam" || optimiser == "adam", p + "optimiser",
+                 "must be \"lazy_adam\" or \"adam\"", optimiser);
   config_require(holdout_fraction >= 0 && holdout_fraction < 1, p + "holdout_fraction", "must be in [0, 1)",
                  holdout_fraction);
   lifting.validate(p + "lifting");

@@ -33,6 +33,9 @@ struct VlMappingConfig {
   int64_t points_per_frame = 64;   // VL samples per frame of a batch
   double weight = 1.0;             // of L_vl next to the SDF cost
   double learning_rate = 0.01;     // Adam step of the VL features
+  // "lazy_adam" (the default: a batch touches a few hundred of the 64-wide
+  // rows; slam/sdf/row_adam.h) or "adam" (every row every step).
+  std::string optimiser = "lazy_adam";
   double holdout_fraction = 0.1;   // lifted points kept out for the metrics
   FeatureLiftingConfig lifting;
   GridInitConfig init{"normal", 0.01, "normal", 0.01};

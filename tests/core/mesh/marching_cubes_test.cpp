@@ -143,6 +143,54 @@ TEST(MarchingCubes, ChunkingGivesTheSameMesh) {
   }
 }
 
+// A 0.2 m mask over the box flagging the cells within `band` of the sphere.
+CellMask sphere_cell_mask(double band) {
+  CellMask mask;
+  mask.origin = kMin;
+  mask.voxel_size_m = 0.2;
+  for (int a = 0; a < 3; ++a) mask.cells[a] = static_cast<int64_t>(std::ceil((kMax[a] - kMin[a]) / 0.2));
+  for (int64_t x = 0; x < mask.cells[0]; ++x) {
+    for (int64_t y = 0; y < mask.cells[1]; ++y) {
+      for (int64_t z = 0; z < mask.cells[2]; ++z) {
+        const Eigen::Vector3d c = kMin + 0.2 * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
+        mask.flags.push_back(std::abs(c.norm() - kRadius) < band ? 1 : 0);
+      }
+    }
+  }
+  return mask;
+}
+
+TEST(MarchingCubes, CellMaskDecodesOnlyNearFlaggedCellsAndKeepsTheirSurface) {
+  const auto ref = extract_mesh(sphere_sdf, kMin, kMax, sphere_config());
+  int64_t evaluated = 0;
+  SdfFunction counted = [&](const torch::Tensor& p) {
+    evaluated += p.size(0);
+    return sphere_sdf(p);
+  };
+  // Every corner of a lattice cube the surface crosses lies in a flagged
+  // cell (half a mask cell's diagonal, 0.17 m, plus a cube's, 0.09 m): the
+  // same mesh, from a fraction of the lattice.
+  const CellMask mask = sphere_cell_mask(0.27);
+  const auto m = extract_mesh(counted, kMin, kMax, sphere_config(), &mask);
+  ASSERT_TRUE(torch::equal(m.faces, ref.faces));
+  ASSERT_TRUE(torch::equal(m.vertices, ref.vertices));
+  const int64_t lattice = 41 * 41 * 41;  // ceil(~2 m / 0.05) + 1 per axis
+  EXPECT_LT(evaluated, lattice * 7 / 10);
+  EXPECT_GT(evaluated, 0);
+
+  // A mask of nothing decodes nothing and gives an empty mesh.
+  CellMask none = mask;
+  std::fill(none.flags.begin(), none.flags.end(), uint8_t{0});
+  evaluated = 0;
+  EXPECT_EQ(extract_mesh(counted, kMin, kMax, sphere_config(), &none).num_faces(), 0);
+  EXPECT_EQ(evaluated, 0);
+
+  // Too few flags for its cells is an error, not a read past the end.
+  CellMask short_mask = mask;
+  short_mask.flags.pop_back();
+  EXPECT_THROW(extract_mesh(sphere_sdf, kMin, kMax, sphere_config(), &short_mask), std::exception);
+}
+
 TEST(MarchingCubes, VolumeEntryMatchesFunctionEntry) {
   // Lattice dims as extract_mesh computes them.
   const auto ref = extract_mesh(sphere_sdf, kMin, kMax, sphere_config());

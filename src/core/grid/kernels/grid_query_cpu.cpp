@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <type_traits>
 
 #include "core/grid/kernels/grid_query_kernel.h"
 
@@ -103,6 +104,60 @@ inline T corner_weight(const Cell<T>& c, int k) {
   return c.w[(k >> 2) & 1][0] * c.w[(k >> 1) & 1][1] * c.w[k & 1][2];
 }
 
+// Row loops with the width D known at compile time (the widths grids use),
+// or D = 0 for any width `dim`. A known width lets the compiler keep a row
+// in registers and vectorise; the summation order is the same either way,
+// so results do not depend on which variant runs.
+template <int D, typename T>
+inline void blend_cell(const Cell<T>& c, const T* features, int64_t dim, T* out) {
+  if constexpr (D > 0) {
+    T acc[D] = {};
+    for (int k = 0; k < 8; ++k) {
+      if (c.row[k] < 0) continue;
+      const T w = corner_weight(c, k);
+      const T* f = features + c.row[k] * D;
+      for (int j = 0; j < D; ++j) acc[j] += w * f[j];
+    }
+    for (int j = 0; j < D; ++j) out[j] = acc[j];
+  } else {
+    std::fill(out, out + dim, T(0));
+    for (int k = 0; k < 8; ++k) {
+      if (c.row[k] < 0) continue;
+      const T w = corner_weight(c, k);
+      const T* f = features + c.row[k] * dim;
+      for (int64_t j = 0; j < dim; ++j) out[j] += w * f[j];
+    }
+  }
+}
+
+template <int D, typename T>
+inline T dot_row(const T* a, const T* b, int64_t dim) {
+  const int64_t n = D > 0 ? D : dim;
+  T dot = 0;
+  for (int64_t j = 0; j < n; ++j) dot += a[j] * b[j];
+  return dot;
+}
+
+template <int D, typename T>
+inline void add_scaled_row(T w, const T* x, T* y, int64_t dim) {
+  const int64_t n = D > 0 ? D : dim;
+  for (int64_t j = 0; j < n; ++j) y[j] += w * x[j];
+}
+
+// Calls fn(std::integral_constant<int, D>) with D = dim for the usual widths, else 0.
+template <typename Fn>
+inline void with_width(int64_t dim, Fn&& fn) {
+  switch (dim) {
+    case 1: return fn(std::integral_constant<int, 1>{});
+    case 4: return fn(std::integral_constant<int, 4>{});
+    case 8: return fn(std::integral_constant<int, 8>{});
+    case 16: return fn(std::integral_constant<int, 16>{});
+    case 32: return fn(std::integral_constant<int, 32>{});
+    case 64: return fn(std::integral_constant<int, 64>{});
+    default: return fn(std::integral_constant<int, 0>{});
+  }
+}
+
 template <typename T>
 void forward_typed(const QueryLayout& layout, const T* pts, int64_t n_points,
                    const std::vector<LevelView<T>>& views, T* out) {
@@ -117,18 +172,15 @@ void forward_typed(const QueryLayout& layout, const T* pts, int64_t n_points,
     for (int64_t n = begin; n < end; ++n) {
       const T* p = pts + 3 * n;
       T* o = out + n * D;
-      std::fill(o, o + D, T(0));
-      if (!inside_bounds(p, lo, hi)) continue;
+      const bool inside = inside_bounds(p, lo, hi);
       for (const LevelView<T>& v : views) {
-        if (!v.enabled) continue;
-        locate(p, v, cell);
         T* ol = o + v.offset;
-        for (int k = 0; k < 8; ++k) {
-          if (cell.row[k] < 0) continue;
-          const T w = corner_weight(cell, k);
-          const T* f = v.features + cell.row[k] * v.dim;
-          for (int64_t j = 0; j < v.dim; ++j) ol[j] += w * f[j];
+        if (!inside || !v.enabled) {
+          std::fill(ol, ol + v.dim, T(0));
+          continue;
         }
+        locate(p, v, cell);
+        with_width(v.dim, [&](auto width) { blend_cell<decltype(width)::value>(cell, v.features, v.dim, ol); });
       }
     }
   });
@@ -177,7 +229,7 @@ void backward_points_and_records(const QueryLayout& layout, const T* pts, int64_
           if (cell.row[k] < 0) continue;
           const T* f = v.features + cell.row[k] * v.dim;
           T dot = 0;
-          for (int64_t j = 0; j < v.dim; ++j) dot += g[j] * f[j];
+          with_width(v.dim, [&](auto width) { dot = dot_row<decltype(width)::value>(g, f, v.dim); });
           const int bx = (k >> 2) & 1, by = (k >> 1) & 1, bz = k & 1;
           // d w_k / d t_x = (+1 or -1) * w_y * w_z, and likewise for y, z.
           gl[0] += (bx ? dot : -dot) * cell.w[by][1] * cell.w[bz][2];
@@ -195,11 +247,9 @@ void backward_points_and_records(const QueryLayout& layout, const T* pts, int64_
 
 // Phase B: grad F_l[row] += w * grad_out[n, level columns], rows split into
 // one block per thread (see the file comment).
-template <typename T>
-void scatter_feature_grad(const LevelView<T>& v, int64_t rows_total, int64_t n_points,
-                          int64_t D, const int32_t* rec_rows, const T* rec_w,
-                          const T* grad_out, T* grad_f) {
-  if (rows_total == 0) return;
+template <int W, typename T>
+void scatter_rows(const LevelView<T>& v, int64_t rows_total, int64_t n_points, int64_t D,
+                  const int32_t* rec_rows, const T* rec_w, const T* grad_out, T* grad_f) {
   const int64_t blocks = std::min<int64_t>(at::get_num_threads(), rows_total);
   const int64_t n_rec = 8 * n_points;
   at::parallel_for(0, blocks, 1, [&](int64_t b_begin, int64_t b_end) {
@@ -210,12 +260,20 @@ void scatter_feature_grad(const LevelView<T>& v, int64_t rows_total, int64_t n_p
         // One unsigned compare rejects -1 records and rows of other blocks.
         const uint64_t rel = static_cast<uint64_t>(static_cast<int64_t>(rec_rows[e]) - lo);
         if (rel >= span) continue;
-        const T w = rec_w[e];
         const T* g = grad_out + (e >> 3) * D + v.offset;
-        T* dst = grad_f + static_cast<int64_t>(rec_rows[e]) * v.dim;
-        for (int64_t j = 0; j < v.dim; ++j) dst[j] += w * g[j];
+        add_scaled_row<W>(rec_w[e], g, grad_f + static_cast<int64_t>(rec_rows[e]) * v.dim, v.dim);
       }
     }
+  });
+}
+
+template <typename T>
+void scatter_feature_grad(const LevelView<T>& v, int64_t rows_total, int64_t n_points,
+                          int64_t D, const int32_t* rec_rows, const T* rec_w,
+                          const T* grad_out, T* grad_f) {
+  if (rows_total == 0) return;
+  with_width(v.dim, [&](auto width) {
+    scatter_rows<decltype(width)::value>(v, rows_total, n_points, D, rec_rows, rec_w, grad_out, grad_f);
   });
 }
 
