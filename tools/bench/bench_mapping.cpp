@@ -369,6 +369,11 @@ int main(int argc, char** argv) {
           ro.extra = {{"blocks", o3d.blocks}, {"fusion", "ScalableTSDFVolume"},
                       {"memory", "VoxelBlockGrid 8^3 blocks x (tsdf + weight float32)"}};
           finish(ro, o3d.mesh, {}, {});
+          if (!o3d.vbg_meshed) {
+            std::printf("%-16s open3d_vbg skipped: Open3D aborted in VoxelBlockGrid::extract_triangle_mesh\n",
+                        scene.name.c_str());
+            continue;
+          }
           Row rv;
           rv.method = "open3d_vbg_" + std::string(name + 5);
           rv.map_s = o3d.vbg_fusion_s;

@@ -105,8 +105,12 @@ Open3dTsdf run_open3d_tsdf(const Dataset& ds, double voxel_size_m, double trunca
                 truncation_m, max_depth_m);
   const std::string cmd = python() + " '" + script + "' --dataset '" + dir.string() + "'" + args + " --mesh '" +
                           mesh.string() + "' --vbg-mesh '" + vbg_mesh.string() + "' --json '" + json.string() + "'";
+  fs::remove(json);  // a result must come from this run
   const int status = std::system(cmd.c_str());
-  if (status != 0) {
+  // Open3D's VoxelBlockGrid meshing can abort after the rest is written
+  // (open3d_tsdf.py): keep the rest, without the VoxelBlockGrid mesh.
+  const bool partial = status != 0 && fs::exists(json) && load_json_file(json.string()).contains("scalable");
+  if (status != 0 && !partial) {
     r.skipped = WIFEXITED(status) && WEXITSTATUS(status) == 3 ? "python3 has no open3d module"
                                                               : "open3d_tsdf.py failed (" + cmd + ")";
     return r;
@@ -118,11 +122,12 @@ Open3dTsdf run_open3d_tsdf(const Dataset& ds, double voxel_size_m, double trunca
   r.scalable_fusion_s = sc.at("fusion_s").get<double>();
   r.scalable_mesh_s = sc.at("mesh_s").get<double>();
   r.vbg_fusion_s = vbg.at("fusion_s").get<double>();
-  r.vbg_mesh_s = vbg.at("mesh_s").get<double>();
+  r.vbg_meshed = vbg.contains("mesh_s");
+  if (r.vbg_meshed) r.vbg_mesh_s = vbg.at("mesh_s").get<double>();
   r.blocks = vbg.at("blocks").get<int64_t>();
   r.block_memory_bytes = vbg.at("memory_bytes").get<int64_t>();
   r.mesh = read_ply(mesh.string());
-  r.vbg_mesh = read_ply(vbg_mesh.string());
+  if (r.vbg_meshed) r.vbg_mesh = read_ply(vbg_mesh.string());
   return r;
 }
 

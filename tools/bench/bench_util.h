@@ -58,6 +58,7 @@ struct Open3dTsdf {
   double scalable_mesh_s = 0;    // its marching cubes
   TriangleMesh mesh;             // ScalableTSDFVolume's mesh (world frame)
   double vbg_fusion_s = 0;       // VoxelBlockGrid integration time (block allocation included)
+  bool vbg_meshed = false;       // false when Open3D aborted in extract_triangle_mesh
   double vbg_mesh_s = 0;         // its extract_triangle_mesh
   TriangleMesh vbg_mesh;         // VoxelBlockGrid's mesh (world frame)
   int64_t blocks = 0;            // 8^3 blocks VoxelBlockGrid allocates

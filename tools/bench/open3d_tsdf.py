@@ -13,7 +13,8 @@ T_world_cam, depth/NNNNNN.png in millimetres) and fuses it twice:
   threshold 3), its meshing time and the number of blocks it allocates.
 
 Writes --json: {"scalable": {"fusion_s", "mesh_s", "faces"}, "voxel_block_grid":
-{"fusion_s", "mesh_s", "faces", "blocks", "block_resolution", "memory_bytes"}};
+{"fusion_s", "mesh_s", "faces", "blocks", "block_resolution", "memory_bytes"}}
+("mesh_s" and "faces" missing when the VoxelBlockGrid meshing aborted);
 memory = blocks x 8^3 voxels x 8 bytes (tsdf + weight), the same payload
 accounting as the C++ figure. Open3D runs on all cores (its own thread pool).
 Exit code 3 when open3d cannot be imported.
@@ -96,16 +97,21 @@ def main():
         vbg.integrate(coords, depth, K, ext, 1000.0, a.max_depth, a.trunc / a.voxel)
     vbg_s = time.perf_counter() - t0
     blocks = int(vbg.hashmap().size())
-    t0 = time.perf_counter()
-    vbg_mesh = vbg.extract_triangle_mesh().to_legacy()
-    vbg_mesh_s = time.perf_counter() - t0
-    o3d.io.write_triangle_mesh(a.vbg_mesh, vbg_mesh)
 
     out = {'scalable': {'fusion_s': scalable_s, 'mesh_s': scalable_mesh_s, 'faces': len(mesh.triangles)},
-           'voxel_block_grid': {'fusion_s': vbg_s, 'mesh_s': vbg_mesh_s, 'faces': len(vbg_mesh.triangles),
-                                'blocks': blocks, 'block_resolution': 8,
+           'voxel_block_grid': {'fusion_s': vbg_s, 'blocks': blocks, 'block_resolution': 8,
                                 'memory_bytes': blocks * 8 ** 3 * 8},
            'open3d_version': o3d.__version__, 'frames': len(poses)}
+    # Written before the VoxelBlockGrid meshing: Open3D 0.16.1 aborts there on
+    # some coarse grids (assertion "GetVoxelAt returns nullptr", seen at
+    # 10 cm), and the results so far must survive that.
+    with open(a.json, 'w') as f:
+        json.dump(out, f, indent=2)
+    t0 = time.perf_counter()
+    vbg_mesh = vbg.extract_triangle_mesh().to_legacy()
+    out['voxel_block_grid']['mesh_s'] = time.perf_counter() - t0
+    out['voxel_block_grid']['faces'] = len(vbg_mesh.triangles)
+    o3d.io.write_triangle_mesh(a.vbg_mesh, vbg_mesh)
     with open(a.json, 'w') as f:
         json.dump(out, f, indent=2)
 

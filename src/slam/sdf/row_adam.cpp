@@ -26,8 +26,10 @@ struct StepScale {
         bc2_sqrt(std::sqrt(1.0 - std::pow(k.beta2, double(t)))) {}
 };
 
+// n elements; the pointers never alias (restrict lets the loop vectorise).
 template <typename T>
-inline void adam_row(T* p, T* m, T* v, const T* g, int64_t width, const AdamConstants& k, const StepScale& sc) {
+inline void adam_row(T* __restrict p, T* __restrict m, T* __restrict v, const T* __restrict g, int64_t width,
+                     const AdamConstants& k, const StepScale& sc) {
   const T b1 = T(k.beta1), b2 = T(k.beta2), a1 = T(1.0 - k.beta1), a2 = T(1.0 - k.beta2);
   const T step_size = T(sc.step_size), bc2 = T(sc.bc2_sqrt), eps = T(k.eps);
   for (int64_t j = 0; j < width; ++j) {
@@ -49,17 +51,22 @@ int64_t update_rows(torch::Tensor& param, const torch::Tensor& grad, torch::Tens
   T* vp = v.data_ptr<T>();
   const T* gp = grad.data_ptr<T>();
   const StepScale shared(k, std::max<int64_t>(step, 1));
+  if (!lazy) {
+    // Every element: one flat loop over contiguous chunks.
+    at::parallel_for(0, rows * width, kElementsPerTask, [&](int64_t e0, int64_t e1) {
+      adam_row<T>(p + e0, mp + e0, vp + e0, gp + e0, e1 - e0, k, shared);
+    });
+    return rows;
+  }
   std::atomic<int64_t> touched{0};
   const int64_t grain = std::max<int64_t>(1, kElementsPerTask / std::max<int64_t>(width, 1));
   at::parallel_for(0, rows, grain, [&](int64_t r0, int64_t r1) {
     int64_t local = 0;
     for (int64_t r = r0; r < r1; ++r) {
       const int64_t o = r * width;
-      if (lazy) {
-        bool any = false;
-        for (int64_t j = 0; j < width && !any; ++j) any = gp[o + j] != T(0);
-        if (!any) continue;
-      }
+      bool any = false;
+      for (int64_t j = 0; j < width && !any; ++j) any = gp[o + j] != T(0);
+      if (!any) continue;
       if (row_steps) {
         adam_row<T>(p + o, mp + o, vp + o, gp + o, width, k, StepScale(k, ++(*row_steps)[size_t(r)]));
       } else {
