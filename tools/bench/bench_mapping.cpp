@@ -361,27 +361,25 @@ int main(int argc, char** argv) {
           // Both of Open3D's pipelines; memory is the VoxelBlockGrid's
           // allocated blocks for both (the scalable volume allocates the same
           // 8^3-voxel blocks, with colour fields besides).
-          Row ro;
-          ro.method = "open3d_scalable_" + std::string(name + 5);
-          ro.map_s = o3d.scalable_fusion_s;
-          ro.mesh_s = o3d.scalable_mesh_s;
-          ro.memory_bytes = double(o3d.block_memory_bytes);
-          ro.extra = {{"blocks", o3d.blocks}, {"fusion", "ScalableTSDFVolume"},
-                      {"memory", "VoxelBlockGrid 8^3 blocks x (tsdf + weight float32)"}};
-          finish(ro, o3d.mesh, {}, {});
-          if (!o3d.vbg_meshed) {
+          const auto open3d_row = [&](const std::string& pipeline, double fusion_s, double mesh_s,
+                                      const char* fusion, const higs::TriangleMesh& o3d_mesh) {
+            Row ro;
+            ro.method = "open3d_" + pipeline + "_" + std::string(name + 5);
+            ro.map_s = fusion_s;
+            ro.mesh_s = mesh_s;
+            ro.memory_bytes = double(o3d.block_memory_bytes);
+            ro.extra = {{"blocks", o3d.blocks}, {"fusion", fusion},
+                        {"memory", "VoxelBlockGrid 8^3 blocks x (tsdf + weight float32)"}};
+            finish(ro, o3d_mesh, {}, {});
+          };
+          open3d_row("scalable", o3d.scalable_fusion_s, o3d.scalable_mesh_s, "ScalableTSDFVolume", o3d.mesh);
+          if (o3d.vbg_meshed) {
+            open3d_row("vbg", o3d.vbg_fusion_s, o3d.vbg_mesh_s, "t.geometry.VoxelBlockGrid, 8^3 blocks",
+                       o3d.vbg_mesh);
+          } else {
             std::printf("%-16s open3d_vbg skipped: Open3D aborted in VoxelBlockGrid::extract_triangle_mesh\n",
                         scene.name.c_str());
-            continue;
           }
-          Row rv;
-          rv.method = "open3d_vbg_" + std::string(name + 5);
-          rv.map_s = o3d.vbg_fusion_s;
-          rv.mesh_s = o3d.vbg_mesh_s;
-          rv.memory_bytes = double(o3d.block_memory_bytes);
-          rv.extra = {{"blocks", o3d.blocks}, {"fusion", "t.geometry.VoxelBlockGrid, 8^3 blocks"},
-                      {"memory", "allocated blocks x 8^3 x (tsdf + weight float32)"}};
-          finish(rv, o3d.vbg_mesh, {}, {});
         }
       }
       if (phase == 1 && wants(o, "mlp")) {
