@@ -39,22 +39,22 @@ inline void adam_row(T* __restrict p, T* __restrict m, T* __restrict v, const T*
   }
 }
 
-// lazy: rows with an all-zero gradient are skipped; row_steps (lazy only,
-// may be null): per-row step counts for the bias corrections, else `step`.
+// row_steps null: dense, every element at step `step`. Else lazy: rows with
+// an all-zero gradient are skipped, the others advance their own step count.
 template <typename T>
 int64_t update_rows(torch::Tensor& param, const torch::Tensor& grad, torch::Tensor& m, torch::Tensor& v,
-                    bool lazy, std::vector<int64_t>* row_steps, int64_t step, const AdamConstants& k) {
+                    std::vector<int64_t>* row_steps, int64_t step, const AdamConstants& k) {
   const int64_t rows = param.dim() == 0 ? 1 : param.size(0);
   const int64_t width = rows == 0 ? 0 : param.numel() / rows;
   T* p = param.data_ptr<T>();
   T* mp = m.data_ptr<T>();
   T* vp = v.data_ptr<T>();
   const T* gp = grad.data_ptr<T>();
-  const StepScale shared(k, std::max<int64_t>(step, 1));
-  if (!lazy) {
+  if (!row_steps) {
     // Every element: one flat loop over contiguous chunks.
+    const StepScale scale(k, step);
     at::parallel_for(0, rows * width, kElementsPerTask, [&](int64_t e0, int64_t e1) {
-      adam_row<T>(p + e0, mp + e0, vp + e0, gp + e0, e1 - e0, k, shared);
+      adam_row<T>(p + e0, mp + e0, vp + e0, gp + e0, e1 - e0, k, scale);
     });
     return rows;
   }
@@ -67,11 +67,7 @@ int64_t update_rows(torch::Tensor& param, const torch::Tensor& grad, torch::Tens
       bool any = false;
       for (int64_t j = 0; j < width && !any; ++j) any = gp[o + j] != T(0);
       if (!any) continue;
-      if (row_steps) {
-        adam_row<T>(p + o, mp + o, vp + o, gp + o, width, k, StepScale(k, ++(*row_steps)[size_t(r)]));
-      } else {
-        adam_row<T>(p + o, mp + o, vp + o, gp + o, width, k, shared);
-      }
+      adam_row<T>(p + o, mp + o, vp + o, gp + o, width, k, StepScale(k, ++(*row_steps)[size_t(r)]));
       ++local;
     }
     touched += local;
@@ -120,10 +116,9 @@ torch::Tensor RowAdam::step(LossClosure closure) {
         s.v = torch::zeros_like(param);
         s.row_steps.assign(size_t(param.dim() == 0 ? 1 : param.size(0)), 0);
       }
-      const bool lazy = lazy_[gi];
       ++s.steps;
       AT_DISPATCH_FLOATING_TYPES(param.scalar_type(), "row_adam", [&] {
-        rows_updated_ += update_rows<scalar_t>(param, grad, s.m, s.v, lazy, lazy ? &s.row_steps : nullptr, s.steps, k);
+        rows_updated_ += update_rows<scalar_t>(param, grad, s.m, s.v, lazy_[gi] ? &s.row_steps : nullptr, s.steps, k);
       });
     }
   }
