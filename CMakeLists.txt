@@ -25,6 +25,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 # at::parallel_for is a header template: without OpenMP's flags our own
 # kernels (grid query, optimiser, marching cubes, ray casting) compile it to
 # a serial loop even though LibTorch's own ops run on every thread.

@@ -15,6 +15,9 @@
 option(HIGS_UNITY_BUILD "Compile torch sources in unity batches" ON)
 set(HIGS_UNITY_BATCH 6 CACHE STRING "Sources per unity batch")
 option(HIGS_WERROR "Treat compiler warnings as errors" OFF)
+# AddressSanitizer + UndefinedBehaviorSanitizer on every project target
+# (tools/test.sh --sanitize builds the core library and its tests this way).
+option(HIGS_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 
 add_library(higs_torch_pch OBJECT ${CMAKE_SOURCE_DIR}/cmake/torch_pch.cpp)
 target_link_libraries(higs_torch_pch PRIVATE ${TORCH_LIBRARIES} Eigen3::Eigen
@@ -30,6 +33,11 @@ function(higs_target_defaults target)
   target_link_libraries(${target} PUBLIC OpenMP::OpenMP_CXX)
   if(HIGS_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(HIGS_SANITIZE)
+    target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
+      -fno-sanitize-recover=undefined)
+    target_link_options(${target} PUBLIC -fsanitize=address,undefined)
   endif()
 endfunction()
 higs_target_defaults(higs_torch_pch)

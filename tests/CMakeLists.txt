@@ -26,7 +26,7 @@ higs_add_test_executable(test_core higs_core
     core/geometry/lie_test.cpp
     core/sensor/camera_test.cpp
     core/mesh/marching_cubes_test.cpp core/mesh/mesh_metrics_test.cpp
-    core/io/image_io_test.cpp core/io/npy_io_test.cpp core/io/ply_io_test.cpp
+    core/io/image_io_test.cpp core/io/npy_io_test.cpp core/io/ply_io_test.cpp core/io/zip_check_test.cpp
     core/grid/grid_query_test.cpp core/grid/hierarchical_grid_test.cpp
     core/map/map_file_test.cpp
     core/viz/mesh_render_test.cpp core/viz/sdf_slice_test.cpp
@@ -35,7 +35,7 @@ higs_add_test_executable(test_core higs_core
     core/data/scannet_test.cpp core/data/seven_scenes_test.cpp core/data/synth_dataset_test.cpp
     core/data/synth_folder_test.cpp core/data/tum_test.cpp
   PLAIN
-    core/base/config_test.cpp
+    core/base/config_test.cpp core/base/output_paths_test.cpp
     core/geometry/trajectory_metrics_test.cpp core/geometry/trajectory_test.cpp
     core/viz/box_plot_test.cpp core/viz/line_plot_test.cpp
     core/synth/odometry_test.cpp core/synth/referring_test.cpp)
@@ -69,8 +69,29 @@ higs_add_test_executable(test_train higs_train
 higs_add_test_executable(test_integration higs_cli
   SOURCES
     integration/align_cli_test.cpp integration/configs_test.cpp integration/export_cli_test.cpp integration/map_cli_test.cpp
-    integration/render_cli_test.cpp integration/sdf_cli_test.cpp integration/slam_cli_test.cpp
+    integration/reliability_cli_test.cpp integration/render_cli_test.cpp integration/sdf_cli_test.cpp
+    integration/slam_cli_test.cpp
     integration/synth_cli_test.cpp integration/vl_cli_test.cpp
   PLAIN
     integration/cli_test.cpp)
 add_dependencies(test_integration higs_infer higs_train_exe)
+
+# Parser fuzzing: the seeded-mutation corpus replay runs in every test run;
+# with clang and -DHIGS_FUZZ=ON each parser also gets a libFuzzer executable
+# fuzz_<name> (tests/fuzz/libfuzzer_main.cpp).
+higs_add_test_executable(test_fuzz higs_models
+  SOURCES fuzz/fuzz_targets.cpp fuzz/fuzz_replay_test.cpp)
+option(HIGS_FUZZ "Build libFuzzer targets (clang only)" OFF)
+if(HIGS_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HIGS_FUZZ needs clang (CXX=clang++)")
+  endif()
+  foreach(target_name map_file ply npy point_text depth_png tum_poses kitti_poses seven_scenes_pose sdf_decoder_weights config_json)
+    higs_add_executable(fuzz_${target_name} SOURCES fuzz/fuzz_targets.cpp fuzz/libfuzzer_main.cpp)
+    target_link_libraries(fuzz_${target_name} PRIVATE higs_models)  # not the support library: libFuzzer has main()
+    target_include_directories(fuzz_${target_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(fuzz_${target_name} PRIVATE HIGS_FUZZ_TARGET="${target_name}")
+    target_compile_options(fuzz_${target_name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(fuzz_${target_name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  endforeach()
+endif()

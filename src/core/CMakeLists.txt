@@ -18,11 +18,12 @@ higs_add_library(higs_core
     data/scannet.cpp data/seven_scenes.cpp data/synth_dataset.cpp data/synth_folder.cpp
     data/synth_writer.cpp data/tum.cpp
   PLAIN
-    base/clock.cpp base/config.cpp base/file_util.cpp base/progress.cpp
+    base/clock.cpp base/config.cpp base/file_util.cpp base/memory_budget.cpp base/output_paths.cpp
+    base/progress.cpp
     geometry/trajectory.cpp geometry/trajectory_metrics.cpp
     grid/grid_spec.cpp
     mesh/marching_cubes_table.cpp
-    io/image_write.cpp viz/box_plot.cpp viz/grounding_plot.cpp viz/line_plot.cpp viz/trajectory_plot.cpp
+    io/image_write.cpp io/zip_check.cpp viz/box_plot.cpp viz/grounding_plot.cpp viz/line_plot.cpp viz/trajectory_plot.cpp
     synth/geometry.cpp synth/objects.cpp synth/odometry.cpp synth/outdoor.cpp synth/outdoor_config.cpp
     synth/referring.cpp synth/referring_generate.cpp synth/referring_io.cpp synth/scene.cpp
     synth/scene_config.cpp synth/trajectory_config.cpp)
@@ -45,4 +46,4 @@ target_include_directories(higs_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(higs_core
   PUBLIC ${TORCH_LIBRARIES} Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
          spdlog::spdlog Threads::Threads
-  PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_KDTREE_LIBRARIES})
+  PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_KDTREE_LIBRARIES} ZLIB::ZLIB)

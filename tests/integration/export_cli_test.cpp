@@ -3,6 +3,9 @@
 // model's values (a map with a VL grid exported by the library directly).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdlib>
+
 #include <fstream>
 #include <sstream>
 
@@ -25,8 +28,8 @@ std::vector<std::vector<double>> read_rows(const std::string& path) {
   while (std::getline(in, line)) {
     std::istringstream s(line);
     std::vector<double> r;
-    double v;
-    while (s >> v) r.push_back(v);
+    std::string token;  // strtod reads "nan" (operator>> does not)
+    while (s >> token) r.push_back(std::strtod(token.c_str(), nullptr));
     if (!r.empty()) rows.push_back(r);
   }
   return rows;
@@ -127,9 +130,17 @@ void check_python_map(const Written& w, bool sparse) {
   ASSERT_EQ(int64_t(rows.size()), pts.size(0));
   const int64_t D = f.size(1);
   double max_h = 0, max_f = 0, max_g = 0, g_scale = 1;
-  int64_t sparse_zero = 0;
+  int64_t sparse_zero = 0, outside = 0;
+  const torch::Tensor inside = map.fused()->inside_any(pts);
   for (int64_t i = 0; i < pts.size(0); ++i) {
     ASSERT_EQ(int64_t(rows[i].size()), 1 + D + 3);
+    // Outside the grid box the exported map answers NaN with a zero gradient.
+    if (!inside[i].item<bool>()) {
+      EXPECT_TRUE(std::isnan(rows[i][0])) << i;
+      for (int a = 0; a < 3; ++a) EXPECT_EQ(rows[i][1 + D + a], 0.0) << i;
+      ++outside;
+      continue;
+    }
     max_h = std::max(max_h, std::abs(rows[i][0] - h[i].item<double>()));
     bool fine_zero = true;
     for (int64_t d = 0; d < D; ++d) {
@@ -142,6 +153,7 @@ void check_python_map(const Written& w, bool sparse) {
       max_g = std::max(max_g, std::abs(rows[i][1 + D + a] - g[i][a].item<double>()));
     }
   }
+  EXPECT_GT(outside, 0);
   EXPECT_LT(max_h, 1e-5);
   EXPECT_LT(max_f, 1e-5);
   EXPECT_LT(max_g, 1e-5 * g_scale);

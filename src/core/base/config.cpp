@@ -49,7 +49,7 @@ Json load_json_file(const std::string& file) {
   if (!in) throw Error("cannot open JSON file '" + file + "'");
   try {
     return Json::parse(in);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // syntax errors and out-of-range numbers alike
     throw Error("cannot parse JSON file '" + file + "': " + e.what());
   }
 }

@@ -5,6 +5,8 @@
 #include <random>
 #include <sstream>
 
+#include <unistd.h>
+
 #include "core/base/error.h"
 
 namespace higs {
@@ -20,8 +22,10 @@ void make_dirs(const std::string& path) {
 void write_file_atomic(const std::string& path, const std::string& bytes) {
   const fs::path target(path);
   if (target.has_parent_path()) make_dirs(target.parent_path().string());
+  // "<path>.tmp-<pid>-<n>": a crashed run's temporaries are recognised as
+  // stale (their process is gone) by remove_stale_temporaries().
   std::random_device rd;
-  const std::string tmp = path + ".tmp" + std::to_string(rd() % 1000000);
+  const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 1000000);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw Error("cannot write '" + tmp + "'");

@@ -109,7 +109,7 @@ void check_camera(const PinholeCamera& cam, const std::string& what) {
   }
 }
 
-PinholeCamera read_intrinsics_txt(const std::string& file, int width, int height) {
+PinholeCamera read_intrinsics_txt(const std::string& file, int width, int height, const std::string& size_source) {
   std::vector<double> v;
   for (const auto& r : read_number_rows(file)) v.insert(v.end(), r.begin(), r.end());
   if (v.size() != 9 && v.size() != 16) {
@@ -124,6 +124,11 @@ PinholeCamera read_intrinsics_txt(const std::string& file, int width, int height
   cam.cx = v[2];
   cam.fy = v[n + 1];
   cam.cy = v[n + 2];
+  if (!size_source.empty() && !(cam.cx > 0 && cam.cx < width && cam.cy > 0 && cam.cy < height)) {
+    throw Error("image size " + std::to_string(width) + "x" + std::to_string(height) + " of '" + size_source +
+                "' does not fit the intrinsics '" + file + "' (principal point " + std::to_string(cam.cx) + ", " +
+                std::to_string(cam.cy) + "): is that depth image damaged?");
+  }
   check_camera(cam, "'" + file + "'");
   return cam;
 }

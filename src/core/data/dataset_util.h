@@ -38,8 +38,11 @@ Eigen::Matrix4d matrix_from_row(const std::vector<double>& row, const std::strin
                                 int64_t line);
 
 // K as 3x3 or 4x4 numbers (7-Scenes camera-intrinsics.txt, ScanNet
-// intrinsic_depth.txt) with the image size given separately.
-PinholeCamera read_intrinsics_txt(const std::string& file, int width, int height);
+// intrinsic_depth.txt) with the image size given separately, read from
+// `size_source` (named in the error when the principal point falls outside
+// that size: a damaged first depth frame, not the intrinsics, is then to blame).
+PinholeCamera read_intrinsics_txt(const std::string& file, int width, int height,
+                                  const std::string& size_source = "");
 
 // Intrinsics JSON: {"width","height","fx","fy","cx","cy"} at the top level, or
 // the NICE-SLAM form {"camera": {"w","h","fx","fy","cx","cy","scale"}}.

@@ -28,8 +28,8 @@ ScanNetDataset::ScanNetDataset(const std::string& path, ScanNetOptions options)
   const auto first = read_depth_png(depth_files.front().path, depth_scale_);
   std::string k_file = (root / "intrinsic" / "intrinsic_depth.txt").string();
   if (!fs::exists(k_file)) throw Error("scannet: missing intrinsics file '" + k_file + "'");
-  camera_ = read_intrinsics_txt(k_file, static_cast<int>(first.size(1)),
-                                static_cast<int>(first.size(0)));
+  camera_ = read_intrinsics_txt(k_file, static_cast<int>(first.size(1)), static_cast<int>(first.size(0)),
+                                depth_files.front().path);
 
   for (const auto& d : depth_files) {
     const int64_t i = static_cast<int64_t>(entries_.size());

@@ -71,7 +71,7 @@ SevenScenesDataset::SevenScenesDataset(const std::string& path, SevenScenesOptio
     }
   }
   if (!k_file.empty()) {
-    camera_ = read_intrinsics_txt(k_file, w, h);
+    camera_ = read_intrinsics_txt(k_file, w, h, depth_files.front().path);
   } else {
     camera_ = default_camera();
     if (camera_.width != w || camera_.height != h) {

@@ -2,6 +2,7 @@
 
 #include "core/data/dataset_util.h"
 #include "core/base/error.h"
+#include "core/base/memory_budget.h"
 #include "core/synth/mesh.h"
 
 namespace higs {
@@ -51,6 +52,9 @@ void SynthDatasetConfig::validate(const std::string& path) const {
 
 SynthDataset::SynthDataset(const SynthDatasetConfig& config) : config_(config) {
   config_.validate("synth");
+  // Poses, ground truth and odometry are generated for every frame up front.
+  require_memory(double(config_.frames) * 512.0, "synth.frames (--dataset synth:SEED:FRAMES) = " +
+                 std::to_string(config_.frames), "poses, ground truth and odometry at 512 B per frame");
   config_.trajectory.num_poses = static_cast<int>(config_.frames);
   config_.trajectory.validate("synth.trajectory");
   scene_ = synth::generate_indoor_scene(config_.seed, config_.scene);

@@ -1,5 +1,6 @@
 #include "core/io/npy_io.h"
 
+#include <algorithm>
 #include <cstring>
 #include <regex>
 #include <sstream>
@@ -67,19 +68,25 @@ torch::Tensor read_npy(const std::string& path) {
   std::vector<int64_t> shape;
   const std::string dims = m[1];
   const std::regex number("\\d+");
+  // The data size is checked against the file before anything is allocated,
+  // so a lying shape cannot ask for terabytes.
+  const size_t start = offset + header_len;
+  const double available = double(bytes.size() - start);
+  double data_bytes = double(c10::elementSize(code->type));
   for (auto it = std::sregex_iterator(dims.begin(), dims.end(), number);
        it != std::sregex_iterator(); ++it) {
-    shape.push_back(std::stoll(it->str()));
+    const std::string digits = it->str();
+    const double d = digits.size() > 15 ? 1e18 : std::stod(digits);
+    data_bytes *= d;
+    shape.push_back(d > 1e15 ? int64_t(1e15) : static_cast<int64_t>(d));
   }
-  auto t = torch::empty(shape, torch::dtype(code->type));
-  const size_t data_bytes = t.numel() * t.element_size();
-  const size_t start = offset + header_len;
-  if (bytes.size() < start + data_bytes) {
-    throw Error(where + " is truncated: shape needs " + std::to_string(data_bytes) +
+  if (data_bytes > available) {
+    throw Error(where + " is truncated: shape needs " + std::to_string(int64_t(std::min(data_bytes, 9e18))) +
                 " data bytes, the file has " + std::to_string(bytes.size() - start));
   }
+  auto t = torch::empty(shape, torch::dtype(code->type));
   if (!host_is_little_endian()) throw Error(where + ": big-endian hosts are not supported");
-  std::memcpy(t.data_ptr(), bytes.data() + start, data_bytes);
+  std::memcpy(t.data_ptr(), bytes.data() + start, static_cast<size_t>(data_bytes));
   return t;
 }
 

@@ -120,6 +120,23 @@ Header parse_header(const std::string& data, const std::string& path) {
   }
   if (!have_format) throw fail("header has no 'format' line");
   h.body_offset = pos;
+  // A lying element count must not make the reader allocate for it: every
+  // element takes at least this many bytes of the body (binary: its scalar
+  // properties and list counts; ASCII: one character and a separator per
+  // property), so larger counts cannot fit in the file.
+  double needed = 0;
+  for (const Element& e : h.elements) {
+    double per = 0;
+    for (const Property& p : e.props) {
+      per += h.format == PlyFormat::kAscii ? 2.0 : double(type_size(p.is_list ? p.count_type : p.type));
+    }
+    needed += double(e.count) * std::max(per, 1.0);
+  }
+  const double body = double(data.size() - pos);
+  if (needed > body + 1) {
+    throw fail("header promises elements needing at least " + std::to_string(int64_t(needed)) +
+               " bytes, but the body has " + std::to_string(int64_t(body)) + " (truncated or lying header)");
+  }
   return h;
 }
 

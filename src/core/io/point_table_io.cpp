@@ -37,6 +37,14 @@ int parse_xyz(const std::string& line, float* xyz) {
   return count;
 }
 
+bool starts_with_number(const std::string& line) {
+  const char* s = line.c_str();
+  while (*s == ' ' || *s == '\t' || *s == ',' || *s == '\r') ++s;
+  char* end = nullptr;
+  std::strtof(s, &end);
+  return end != s;
+}
+
 torch::Tensor read_text_points(const std::string& path) {
   std::istringstream in(read_file(path));
   std::vector<float> values;
@@ -49,7 +57,9 @@ torch::Tensor read_text_points(const std::string& path) {
     if (first == std::string::npos || line[first] == '#') continue;
     float xyz[3];
     const int n = parse_xyz(line, xyz);
-    if (n < 0 && !seen_data) {  // a header row such as "x,y,z"
+    // A header row such as "x,y,z": only before any data, and only when its
+    // first field is not a number (so "5 8 1abc" is a bad data row).
+    if (n < 0 && !seen_data && !starts_with_number(line)) {
       seen_data = true;
       continue;
     }
@@ -61,6 +71,9 @@ torch::Tensor read_text_points(const std::string& path) {
     }
     seen_data = true;
     values.insert(values.end(), xyz, xyz + 3);
+  }
+  if (values.empty()) {
+    throw Error("points file '" + path + "' holds no points (text: one 'x y z' per line)");
   }
   return torch::tensor(values, torch::kFloat32).reshape({-1, 3});
 }

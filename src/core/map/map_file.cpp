@@ -8,6 +8,7 @@
 #include "core/base/error.h"
 #include "core/base/file_util.h"
 #include "core/base/version.h"
+#include "core/io/zip_check.h"
 
 namespace higs {
 namespace {
@@ -33,6 +34,15 @@ Eigen::Matrix4d pose_from_json(const Json& a, const std::string& where) {
     T(i / 4, i % 4) = a[i].get<double>();
   }
   if (!T.allFinite()) throw Error(where + ": T_world_submap is not finite");
+  // A submap pose is rigid: orthonormal rotation with det +1, last row 0 0 0 1
+  // (a scaled or sheared pose would stretch every distance the map answers).
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+  const double ortho = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (ortho > 1e-5 || R.determinant() < 0 ||
+      (T.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
+    throw Error(where + ": T_world_submap is not a rigid transform (rotation off orthonormal by " +
+                std::to_string(ortho) + ", det " + std::to_string(R.determinant()) + ")");
+  }
   return T;
 }
 
@@ -42,6 +52,25 @@ void fnv1a(uint64_t& h, const void* data, size_t n) {
     h ^= p[i];
     h *= 1099511628211ull;
   }
+}
+
+// ": <what>" of an exception, or nothing when it has no message.
+std::string detail(const std::exception& e) {
+  const std::string w = e.what();
+  return w.empty() ? std::string() : ": " + w.substr(0, 200);
+}
+
+// Content hash of one tensor (dtype, shape and bytes): the per-tensor
+// checksum recorded in the metadata (format version 2).
+std::string tensor_checksum(const torch::Tensor& t) {
+  uint64_t h = 1469598103934665603ull;
+  const torch::Tensor c = t.detach().to(torch::kCPU).contiguous();
+  const std::string meta = std::string(c10::toString(c.scalar_type())) + c10::str(c.sizes());
+  fnv1a(h, meta.data(), meta.size());
+  fnv1a(h, c.data_ptr(), c.numel() * c.element_size());
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
+  return std::string("fnv1a64:") + buf;
 }
 
 HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& meta,
@@ -57,6 +86,11 @@ void save_map(const std::string& path, const HigsMap& map) {
                {"info", map.info}};
   torch::serialize::OutputArchive archive;
   Json submaps = Json::array();
+  Json checksums = Json::object();
+  auto write = [&](const std::string& key, const torch::Tensor& t, bool is_buffer) {
+    checksums[key] = tensor_checksum(t);
+    archive.write(key, t, is_buffer);
+  };
   for (size_t s = 0; s < map.submaps.size(); ++s) {
     const Submap& sub = map.submaps[s];
     Json grids = Json::object();
@@ -64,11 +98,10 @@ void save_map(const std::string& path, const HigsMap& map) {
       TORCH_CHECK(!grid.is_empty(), "save_map: grid '", name, "' of submap ", s, " is empty");
       grids[name] = grid->spec().to_json();
       for (int l = 0; l < grid->num_levels(); ++l) {
-        archive.write(tensor_key(s, name, l, "features"),
-                      grid->level_features(l).detach().to(torch::kCPU).contiguous());
+        write(tensor_key(s, name, l, "features"), grid->level_features(l).detach().to(torch::kCPU).contiguous(),
+              false);
         if (grid->spec().levels[l].sparse) {
-          archive.write(tensor_key(s, name, l, "index"),
-                        grid->level_index(l).to(torch::kCPU).contiguous(), /*is_buffer=*/true);
+          write(tensor_key(s, name, l, "index"), grid->level_index(l).to(torch::kCPU).contiguous(), true);
         }
       }
     }
@@ -78,6 +111,7 @@ void save_map(const std::string& path, const HigsMap& map) {
   Json decoders = Json::array();
   for (const auto& d : map.decoders) decoders.push_back({{"name", d.name}, {"content_hash", d.content_hash}});
   meta["decoders"] = decoders;
+  meta["checksums"] = checksums;
   archive.write("meta", c10::IValue(meta.dump()));
 
   std::ostringstream bytes;
@@ -91,6 +125,7 @@ HigsMap load_map(const std::string& path, torch::Device device) {
   if (bytes.size() < 4 || bytes.compare(0, 2, "PK") != 0) {
     throw Error(where + " is not a .higs map (no archive header)");
   }
+  verify_zip_archive(bytes, where);
   torch::serialize::InputArchive archive;
   Json meta;
   try {
@@ -102,11 +137,13 @@ HigsMap load_map(const std::string& path, torch::Device device) {
     throw Error(where + " is truncated or corrupt: " + e.what_without_backtrace());
   } catch (const Json::exception& e) {
     throw Error(where + " has an unreadable metadata record: " + e.what());
+  } catch (const std::exception& e) {  // LibTorch's unpickler reports with other types
+    throw Error(where + " is corrupt: its records cannot be unpickled" + detail(e));
   }
   if (meta.value("format", std::string()) != kFormatName) throw Error(where + " is not a .higs map");
   const int version = meta.value("format_version", -1);
-  if (version != kMapFormatVersion) {
-    throw Error(where + " has format version " + std::to_string(version) + "; this build reads version " +
+  if (version != kMapFormatVersion && version != 1) {
+    throw Error(where + " has format version " + std::to_string(version) + "; this build reads versions 1 to " +
                 std::to_string(kMapFormatVersion));
   }
 
@@ -117,12 +154,28 @@ HigsMap load_map(const std::string& path, torch::Device device) {
   } catch (const Error& e) {
     const std::string msg = e.what();
     throw Error(msg.rfind(where, 0) == 0 ? msg : where + ": " + msg);
+  } catch (const std::exception& e) {
+    throw Error(where + " is corrupt: its tensors cannot be unpickled" + detail(e));
   }
 }
 
 namespace {
 HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& meta,
                          const std::string& where, torch::Device device) {
+  // Version 2 records a checksum per tensor; version 1 maps rely on the
+  // archive's CRC-32 alone.
+  const bool checked = meta.value("format_version", 1) >= 2;
+  const Json checksums = meta.value("checksums", Json::object());
+  if (checked && !checksums.is_object()) throw Error(where + " has no tensor checksums");
+  auto verify = [&](const std::string& key, const torch::Tensor& t) {
+    if (!checked) return;
+    if (!checksums.contains(key) || !checksums[key].is_string()) {
+      throw Error(where + " records no checksum for tensor '" + key + "'");
+    }
+    if (checksums[key].get<std::string>() != tensor_checksum(t)) {
+      throw Error(where + ": tensor '" + key + "' does not match its checksum (the file is corrupt)");
+    }
+  };
   HigsMap map;
   map.info = meta.value("info", Json::object());
   for (const auto& d : meta.value("decoders", Json::array())) {
@@ -140,7 +193,16 @@ HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& me
         torch::Tensor features, index;
         try {
           archive.read(tensor_key(s, name, l, "features"), features);
-          if (spec.levels[l].sparse) archive.read(tensor_key(s, name, l, "index"), index, true);
+          verify(tensor_key(s, name, l, "features"), features);
+          if (spec.levels[l].sparse) {
+            archive.read(tensor_key(s, name, l, "index"), index, true);
+            verify(tensor_key(s, name, l, "index"), index);
+          }
+          if (features.is_floating_point() && !torch::isfinite(features).all().item<bool>()) {
+            throw Error(sub_where + " grid '" + name + "' level " + std::to_string(l) + " holds " +
+                        std::to_string(features.numel() - torch::isfinite(features).sum().item<int64_t>()) +
+                        " non-finite feature values");
+          }
           grid->set_level(l, features, index);
         } catch (const c10::Error& e) {
           throw Error(sub_where + " grid '" + name + "' level " + std::to_string(l) + ": " +

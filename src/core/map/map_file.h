@@ -11,11 +11,13 @@
 //    "submaps": [{"T_world_submap": [16 numbers, row-major],
 //                 "grids": {"<grid>": <GridSpec JSON>, ...}}, ...],
 //    "decoders": [{"name": "sdf", "content_hash": "fnv1a64:..."}, ...],
+//    "checksums": {"<archive key>": "fnv1a64:...", ...},   (version 2)
 //    "info": {...free-form...}}
 // Writes go to a temporary file that is renamed into place, so a crash never
-// leaves a half-written map. Loading validates the format, the version, the
-// tensor shapes against each GridSpec and the lookup-index range, and names
-// the file in every error.
+// leaves a half-written map. Loading checks the archive's CRC-32 of every
+// record, the per-tensor checksums, the format, the version, rigid submap
+// poses, finite features, the tensor shapes against each GridSpec and the
+// lookup-index range, and names the file in every error.
 #pragma once
 #include <torch/nn/module.h>
 
@@ -29,7 +31,7 @@
 
 namespace higs {
 
-constexpr int kMapFormatVersion = 1;
+constexpr int kMapFormatVersion = 2;  // 2: per-tensor checksums (1 is still read)
 
 struct DecoderRef {
   std::string name;          // e.g. "sdf", "vl"

@@ -9,6 +9,7 @@
 #include <limits>
 #include <vector>
 
+#include "core/base/error.h"
 #include "core/mesh/mesh_ops.h"
 #include "core/mesh/mesh_sampling.h"
 #include "core/base/tensor_check.h"
@@ -72,6 +73,10 @@ torch::Tensor nearest_neighbor_distances(const torch::Tensor& queries,
   check_tensor(queries, "queries", {-1, 3}, torch::kFloat32);
   check_tensor(targets, "targets", {-1, 3}, torch::kFloat32);
   const int64_t n = queries.size(0), m = targets.size(0);
+  // FLANN aborts the process on a non-finite coordinate; refuse it here.
+  if (!torch::isfinite(queries).all().item<bool>() || !torch::isfinite(targets).all().item<bool>()) {
+    throw Error("nearest_neighbor_distances: the points hold NaN or inf coordinates");
+  }
   if (m == 0) return torch::full({n}, kInf, torch::kFloat32);
   const auto t = targets.cpu().contiguous();
   const auto q = queries.cpu().contiguous();

@@ -1,10 +1,25 @@
 #include "core/mesh/mesh_ops.h"
 
+#include <cstdio>
 #include <string>
 
+#include "core/base/error.h"
 #include "core/base/tensor_check.h"
 
 namespace higs {
+
+void require_finite_vertices(const TriangleMesh& mesh, const std::string& what) {
+  if (!mesh.vertices.defined() || mesh.vertices.numel() == 0) return;
+  const torch::Tensor ok = torch::isfinite(mesh.vertices).all(1);
+  const int64_t bad = ok.numel() - ok.sum().item<int64_t>();
+  if (bad == 0) return;
+  const int64_t i = torch::logical_not(ok).nonzero()[0][0].item<int64_t>();
+  const torch::Tensor v = mesh.vertices[i].to(torch::kFloat64).cpu();
+  char xyz[96];
+  std::snprintf(xyz, sizeof(xyz), "(%g, %g, %g)", v[0].item<double>(), v[1].item<double>(), v[2].item<double>());
+  throw Error(what + ": vertex " + std::to_string(i) + " is not finite " + xyz + "; " + std::to_string(bad) +
+              " of " + std::to_string(ok.numel()) + " vertices are");
+}
 
 void check_mesh(const TriangleMesh& mesh, const char* what) {
   const std::string w(what);

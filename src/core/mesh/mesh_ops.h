@@ -2,6 +2,8 @@
 #pragma once
 #include <torch/types.h>
 
+#include <string>
+
 #include "core/mesh/mesh.h"
 
 namespace higs {
@@ -9,6 +11,11 @@ namespace higs {
 // Checks the TriangleMesh contract (shapes, dtypes, face indices in range);
 // `what` names the mesh in the error.
 void check_mesh(const TriangleMesh& mesh, const char* what);
+
+// Throws higs::Error "<what>: vertex I is not finite (x, y, z); K of N
+// vertices are" when a vertex holds NaN or inf (the k-d trees and samplers
+// downstream would abort or answer garbage).
+void require_finite_vertices(const TriangleMesh& mesh, const std::string& what);
 
 // Face normals scaled by twice the face area: [F,3] float32
 // ((b - a) x (c - a) for face (a, b, c)).

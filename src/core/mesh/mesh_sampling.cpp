@@ -9,6 +9,7 @@ namespace higs {
 
 SurfaceSamples sample_surface(const TriangleMesh& mesh, int64_t num_points, uint64_t seed) {
   check_mesh(mesh, "sample_surface mesh");
+  require_finite_vertices(mesh, "sample_surface mesh");
   TORCH_CHECK(num_points >= 0, "sample_surface: num_points must be >= 0, got ", num_points);
   SurfaceSamples out;
   const auto vertices = mesh.vertices.cpu().to(torch::kFloat64);

@@ -69,17 +69,24 @@ def _$level(self, p: Tensor, inside: Tensor, F: Tensor, Q: Tensor, voxel: Tensor
 constexpr const char* kToSubmapSource = R"JIT(
 def to_submap(self, points: Tensor) -> Tensor:
     assert points.dim() == 2 and points.size(1) == 3, "HigsSdfMap: points must be [N,3]"
+    assert points.is_floating_point() and points.element_size() >= 4, "HigsSdfMap: points must be float32 or float64"
     return torch.addmm(self.t_submap_world.to(points.dtype), points,
                        self.R_submap_world.to(points.dtype).t())
 )JIT";
 
+// Answers outside knowledge are marked: a point outside every grid box, or
+// with a NaN / inf coordinate, gets SDF NaN and gradient 0 (the features
+// there are zero and the decoder would answer a small, plausible distance).
 constexpr const char* kForwardSource = R"JIT(
 def forward(self, points: Tensor) -> Tensor:
-    return self.decoder.forward(self.features(points))
+    sdf = self.decoder.forward(self.features(points))
+    return torch.where(self.inside(points), sdf, torch.full_like(sdf, float("nan")))
 
 def sdf_and_gradient(self, points: Tensor) -> Tuple[Tensor, Tensor]:
     x = points.detach().clone().requires_grad_(True)
     sdf = self.forward(x)
+    if x.size(0) == 0:
+        return sdf.detach(), torch.zeros_like(x)
     grads = torch.autograd.grad([sdf.sum()], [x])
     g = grads[0]
     assert g is not None, "HigsSdfMap.sdf_and_gradient: call with grad mode enabled"
@@ -398,6 +405,8 @@ torch::jit::Module make_torchscript_fused_map(const SdfMap& map, const VlDecoder
   std::ostringstream obs;
   obs << "def observed(self, points: Tensor) -> Tensor:\n    return self.submap0.observed(points)";
   for (size_t i = 1; i < S; ++i) obs << " | self.submap" << i << ".observed(points)";
+  obs << "\n\ndef inside(self, points: Tensor) -> Tensor:\n    return self.submap0.inside(points)";
+  for (size_t i = 1; i < S; ++i) obs << " | self.submap" << i << ".inside(points)";
   obs << "\n";
   m.define(obs.str());
   m.define(kForwardSource);
@@ -441,6 +450,7 @@ torch::jit::Module make_torchscript_map(const SdfMap& map, VlDecoder vl_decoder,
   SdfField field = map.submaps[0].field;  // the holder's non-const accessors; same module
   torch::jit::Module m(c10::QualifiedName("__torch__.higs.HigsSdfMap"));
   add_submap_members(m, field);
+  add_submap_masks(m, map.submaps[0].observed, field->grid()->level_features(0).scalar_type());
   m.register_module("decoder", make_torchscript_decoder(field->decoder()));
   m.register_attribute("info", c10::StringType::get(), c10::IValue(map.info.dump()));
   m.define(kForwardSource);

@@ -10,10 +10,16 @@
 //   "HigsVlDecoder":  forward(features: Tensor[N, 128]) -> Tensor[N, 768] (unnormalised)
 //   parameters linear<i>_weight / linear<i>_bias, attribute config (JSON text).
 // Exported map ("HigsSdfMap"):
-//   forward(points: Tensor[N,3] world) -> Tensor[N]        SDF in metres
+//   forward(points: Tensor[N,3] world) -> Tensor[N]        SDF in metres; NaN
+//     outside the grid box or at a NaN / inf point (answers outside knowledge)
 //   features(points: Tensor[N,3] world) -> Tensor[N, D]    level features, Eq. 1
 //   to_submap(points: Tensor[N,3] world) -> Tensor[N,3]
-//   sdf_and_gradient(points) -> (Tensor[N], Tensor[N,3])  needs grad mode on
+//   sdf_and_gradient(points) -> (Tensor[N], Tensor[N,3])  needs grad mode on;
+//     NaN SDF and zero gradient where forward is NaN; [0,3] gives empty tensors
+//   inside(points) -> Tensor[N] bool                       in the grid box
+//   observed(points) -> Tensor[N] bool                     observed during mapping
+//     (all 8 vertices of the observed grid's cell marked; inside() without one)
+//   Points must be [N,3] float32 or float64 (other dtypes raise an error).
 //   submodule decoder (as above); buffers R_submap_world [3,3],
 //   t_submap_world [3], bounds_min / bounds_max [3] (submap frame); per level
 //   l: parameter level<l>_features F_l, buffer level<l>_index Q_l (int32

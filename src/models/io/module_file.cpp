@@ -4,6 +4,7 @@
 
 #include "core/base/error.h"
 #include "core/base/file_util.h"
+#include "core/io/zip_check.h"
 
 namespace higs {
 
@@ -23,11 +24,18 @@ void read_module_file(
     const std::function<void(const Json& config, torch::serialize::InputArchive& archive)>& load) {
   const std::string where = what + " file '" + path + "'";
   const std::string bytes = read_file(path);
+  if (bytes.size() < 4 || bytes.compare(0, 2, "PK") != 0) {
+    throw Error(where + " is not a HIGS weights file (no archive header)");
+  }
+  verify_zip_archive(bytes, where);
   try {
     torch::serialize::InputArchive archive;
     archive.load_from(bytes.data(), bytes.size());
     c10::IValue stored_kind, text;
-    archive.read("kind", stored_kind);
+    if (!archive.try_read("kind", stored_kind)) {
+      throw Error(where + " is not a HIGS " + kind + " file (it has no 'kind' record; a TorchScript export or "
+                  "another program's archive?)");
+    }
     if (!stored_kind.isString() || stored_kind.toStringRef() != kind) {
       throw Error(where + " does not hold an " + kind + " (it holds " +
                   (stored_kind.isString() ? "'" + stored_kind.toStringRef() + "'" : "no kind") + ")");
@@ -42,6 +50,9 @@ void read_module_file(
   } catch (const Error& e) {
     const std::string msg = e.what();
     throw Error(msg.rfind(where, 0) == 0 ? msg : where + ": " + msg);
+  } catch (const std::exception& e) {  // LibTorch's unpickler reports with other types
+    const std::string w = e.what();
+    throw Error(where + " is corrupt: its records cannot be unpickled" + (w.empty() ? "" : ": " + w.substr(0, 200)));
   }
 }
 

@@ -1,8 +1,10 @@
 #include "slam/mapping/grid_builder.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/base/error.h"
+#include "core/base/memory_budget.h"
 #include "core/base/tensor_check.h"
 
 namespace higs {
@@ -75,6 +77,22 @@ GridSpec build_grid_spec(const torch::Tensor& points_in, const GridBuilderConfig
     if (spec.bounds_max[i] <= spec.bounds_min[i]) spec.bounds_max[i] = spec.bounds_min[i] + coarse;
   }
   spec.validate("grid");
+  // Dense levels hold every vertex: features, their gradient and Adam's two
+  // moments (4 floats per feature) before the first step.
+  double bytes = 0;
+  std::string finest;
+  for (int l = 0; l < spec.num_levels(); ++l) {
+    if (spec.levels[l].sparse) continue;
+    bytes += double(spec.num_vertices(l)) * spec.levels[l].feature_dim * 4.0 * sizeof(float);
+    finest = "grid.levels[" + std::to_string(l) + "].voxel_size_m = " + std::to_string(spec.levels[l].voxel_size_m);
+  }
+  if (!finest.empty()) {
+    const Eigen::Vector3d e = spec.bounds_max - spec.bounds_min;
+    char box[96];
+    std::snprintf(box, sizeof(box), "dense levels over a %.1f x %.1f x %.1f m box with the optimiser state",
+                  e.x(), e.y(), e.z());
+    require_memory(bytes, "the grid (" + finest + ")", box);
+  }
   return spec;
 }
 

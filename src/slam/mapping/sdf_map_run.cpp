@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/base/error.h"
+#include "core/base/memory_budget.h"
 #include "core/base/progress.h"
 #include "core/base/clock.h"
 #include "core/map/map_file.h"
@@ -93,6 +94,13 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
         if (use_vl && !vl_decoder) throw Error("map: joint VL mapping needs a VL decoder");
       }
       bank.add_frame(f);
+      if (k == 0) {
+        // Every frame's valid rays stay in memory (direction + depth, 16 B).
+        const double rays = double(bank.num_rays());
+        require_memory(double(n) * rays * 16.0, "map: " + std::to_string(n) + " frames of '" + ds.name() + "'",
+                       "about " + std::to_string(int64_t(rays)) +
+                           " depth rays per frame held in memory; map.max_frames or map.frame_stride thin them");
+      }
       if (use_vl) {
         check_frame_features(f);
         features.add_frame(lift_frame_features(f, f.T_world_sensor, vc.lifting, lift_gen));

@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "core/base/error.h"
+#include "core/base/memory_budget.h"
 #include "core/base/progress.h"
 #include "core/base/clock.h"
 #include "slam/sdf/row_adam.h"
@@ -52,6 +53,13 @@ void SdfFitSchedule::validate(const std::string& path) const {
                  min_rays_per_epoch);
   sampling.validate(p + "sampling");
   loss.validate(p + "loss");
+  // One step holds frames_per_batch * rays_per_frame * samples_per_ray
+  // samples with their grid features, decoder activations and gradients:
+  // about 1 KiB each (measured order of magnitude for the default decoder).
+  const double samples = double(frames_per_batch) * sampling.rays_per_frame * sampling.samples_per_ray();
+  require_memory(samples * 1024.0, p + "sampling.rays_per_frame = " + std::to_string(sampling.rays_per_frame),
+                 std::to_string(frames_per_batch) + " frames x " + std::to_string(sampling.samples_per_ray()) +
+                     " samples per ray per step at about 1 KiB per sample");
 }
 
 int64_t SdfFitSchedule::passes_per_epoch(int64_t frames) const {

@@ -82,6 +82,12 @@ TEST(SevenScenes, RejectsBadInputNamingFileAndFrame) {
   test::expect_error([&] { ds.frame(0); }, {"frame 0", "frame-000000.depth.png"});
 }
 
+TEST(SevenScenes, ATinyFirstDepthIsBlamedNotTheColourImage) {
+  const auto dir = write_seven_scenes_fixture("7s_tiny_depth");
+  write_depth_png(dir + "/seq-01/frame-000000.depth.png", torch::ones({1, 1}), 1000.0);
+  test::expect_error([&] { SevenScenesDataset ds(dir); }, {"frame-000000.depth.png", "1x1", "camera-intrinsics.txt"});
+}
+
 TEST(SevenScenes, SeveralSequencesMustBeNamed) {
   const auto dir = write_seven_scenes_fixture("7s_two");
   std::filesystem::copy(dir + "/seq-01", dir + "/seq-02");

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <cmath>
 #include <sstream>
 
 #include "core/base/error.h"
@@ -99,6 +100,92 @@ TEST(MapFile, TruncatedFileNamesTheFile) {
   expect_error([&] { load_map(dir + "/missing.higs"); }, {"missing.higs"});
 }
 
+// Offset of the first byte of a record's data in a stored (uncompressed) zip.
+size_t record_data_offset(const std::string& bytes, const std::string& name_part) {
+  for (size_t at = bytes.find("PK\x03\x04"); at != std::string::npos; at = bytes.find("PK\x03\x04", at + 4)) {
+    const auto u16 = [&](size_t o) { return size_t(uint8_t(bytes[o])) | size_t(uint8_t(bytes[o + 1])) << 8; };
+    const size_t n = u16(at + 26), e = u16(at + 28);
+    if (bytes.substr(at + 30, n).find(name_part) != std::string::npos) {
+      return at + 30 + n + e;
+    }
+  }
+  return std::string::npos;
+}
+
+TEST(MapFile, FlippedByteInTensorDataIsRejected) {
+  const std::string dir = test::temp_dir("map_flip");
+  const std::string path = dir + "/scene.higs";
+  save_map(path, sample_map());
+  std::string bytes = read_file(path);
+  // The tensor payloads are the records under "data/"; flip one bit in the first.
+  const size_t at = record_data_offset(bytes, "/data/0");
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 5] ^= 0x10;
+  write_file_atomic(path, bytes);
+  expect_error([&] { load_map(path); }, {path, "CRC-32"});
+}
+
+TEST(MapFile, FlippedByteInMetadataIsRejected) {
+  const std::string dir = test::temp_dir("map_flip_meta");
+  const std::string path = dir + "/scene.higs";
+  save_map(path, sample_map());
+  std::string bytes = read_file(path);
+  const size_t at = bytes.find("unit-test");  // inside the JSON record
+  ASSERT_NE(at, std::string::npos);
+  bytes[at] = 'U';
+  write_file_atomic(path, bytes);
+  expect_error([&] { load_map(path); }, {path, "CRC-32"});
+}
+
+TEST(MapFile, RecordsAndChecksPerTensorChecksums) {
+  const std::string dir = test::temp_dir("map_checksums");
+  const std::string path = dir + "/scene.higs";
+  HigsMap map = sample_map();
+  save_map(path, map);
+  // A consistent archive (CRCs right) whose tensor differs from its recorded checksum.
+  torch::serialize::InputArchive in;
+  in.load_from(path);
+  c10::IValue meta;
+  in.read("meta", meta);
+  const Json j = Json::parse(meta.toStringRef());
+  EXPECT_EQ(j.at("format_version").get<int>(), kMapFormatVersion);
+  ASSERT_TRUE(j.at("checksums").contains("s0.sdf.l0.features"));
+  torch::serialize::OutputArchive out;
+  for (const auto& key : {"s0.sdf.l0.features", "s0.sdf.l1.features", "s0.vl.l0.features", "s0.vl.l1.features"}) {
+    torch::Tensor t;
+    in.read(key, t);
+    if (std::string(key) == "s0.sdf.l1.features") t = t.clone().add_(1e-3);
+    out.write(key, t);
+  }
+  torch::Tensor idx;
+  in.read("s0.vl.l1.index", idx, true);
+  out.write("s0.vl.l1.index", idx, true);
+  out.write("meta", meta);
+  std::ostringstream s;
+  out.save_to(s);
+  write_file_atomic(path, s.str());
+  expect_error([&] { load_map(path); }, {path, "s0.sdf.l1.features", "checksum"});
+}
+
+TEST(MapFile, NonFiniteFeaturesAreRejected) {
+  const std::string path = test::temp_dir("map_nan") + "/nan.higs";
+  HigsMap map = sample_map();
+  map.submaps[0].grids.at("sdf")->level_features(0).data().index_put_({3, 1}, std::nanf(""));
+  save_map(path, map);
+  expect_error([&] { load_map(path); }, {path, "grid 'sdf' level 0", "1 non-finite"});
+}
+
+TEST(MapFile, NonRigidSubmapPoseIsRejected) {
+  const std::string path = test::temp_dir("map_scale") + "/scaled.higs";
+  HigsMap map = sample_map();
+  map.submaps[0].T_world_submap.topLeftCorner<3, 3>() *= 2.0;
+  save_map(path, map);
+  expect_error([&] { load_map(path); }, {path, "not a rigid transform"});
+  map.submaps[0].T_world_submap.topLeftCorner<3, 3>() = Eigen::Vector3d(1, 1, -1).asDiagonal();  // a reflection
+  save_map(path, map);
+  expect_error([&] { load_map(path); }, {path, "not a rigid transform"});
+}
+
 // Writes an archive by hand with the given metadata and tensors.
 void write_archive(const std::string& path, const Json& meta,
                    const std::vector<std::pair<std::string, torch::Tensor>>& tensors) {
@@ -129,7 +216,7 @@ TEST(MapFile, MismatchedShapeIsRejected) {
   const std::string path = test::temp_dir("map_shape") + "/bad.higs";
   GridSpec spec = GridSpec::default_sdf({0, 0, 0}, {1, 1, 1});
   const int64_t n0 = spec.num_vertices(0), n1 = spec.num_vertices(1);
-  write_archive(path, meta_for(spec, kMapFormatVersion),
+  write_archive(path, meta_for(spec, 1),  // version 1: no checksums to write by hand
                 {{"s0.sdf.l0.features", torch::zeros({n0, 4})},
                  {"s0.sdf.l1.features", torch::zeros({n1 + 1, 4})}});
   expect_error([&] { load_map(path); }, {path, "level 1"});

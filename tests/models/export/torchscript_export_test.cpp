@@ -1,6 +1,9 @@
 #include "models/export/torchscript_export.h"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
 #include <torch/script.h>
 
 #include "core/base/error.h"
@@ -15,9 +18,21 @@ namespace {
 // Parity bound of the issue: the exported module and the C++ model agree to 1e-5.
 constexpr double kTol = 1e-5;
 
+// NaN-aware: both tensors must mark the same entries NaN (answers outside
+// the map); the difference is taken over the others.
 double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b) {
   EXPECT_EQ(a.sizes(), b.sizes());
-  return (a.to(torch::kFloat64) - b.to(torch::kFloat64)).abs().max().item<double>();
+  const auto na = torch::isnan(a), nb = torch::isnan(b);
+  if (!torch::equal(na, nb)) return std::numeric_limits<double>::infinity();
+  if (a.numel() == 0) return 0.0;
+  const auto d = (a.to(torch::kFloat64) - b.to(torch::kFloat64)).abs().masked_fill(na, 0.0);
+  return d.max().item<double>();
+}
+
+// The C++ field's SDF with the exported map's rule applied: NaN outside
+// every grid box and at non-finite points.
+torch::Tensor marked_sdf(SdfMap map, const torch::Tensor& sdf, const torch::Tensor& pts) {
+  return torch::where(map.fused()->inside_any(pts), sdf, torch::full_like(sdf, std::nanf("")));
 }
 
 // World points into the submap frame, as SdfField and VlField do (float32).
@@ -50,7 +65,7 @@ void expect_map_parity(SdfMap map, torch::jit::Module& m, const torch::Tensor& p
   const auto f_ts = m.get_method("features")({pts}).toTensor();
   const double df = max_abs_diff(f_cpp, f_ts);
   EXPECT_LT(df, kTol);
-  const auto h_cpp = map.field()->forward(pts);
+  const auto h_cpp = marked_sdf(map, map.field()->forward(pts), pts);
   const auto h_ts = m.forward({pts}).toTensor();
   const double dh = max_abs_diff(h_cpp, h_ts);
   EXPECT_LT(dh, kTol);
@@ -91,12 +106,46 @@ TEST(TorchScriptExport, SdfAndGradientMatchesSdfField) {
   SdfMap map = test::random_map(false, test::tilted_pose(), 7);
   auto m = round_trip(map, "ts_grad");
   const auto pts = test::probe_points(map, 2000, 8);
-  const auto [h_cpp, g_cpp] = map.field()->sdf_and_gradient(pts);
+  auto [h_cpp, g_cpp] = map.field()->sdf_and_gradient(pts);
+  const auto inside = map.fused()->inside_any(pts);
+  h_cpp = marked_sdf(map, h_cpp, pts);
+  g_cpp = torch::where(inside.unsqueeze(1), g_cpp, torch::zeros_like(g_cpp));
   const auto out = m.get_method("sdf_and_gradient")({pts}).toTuple();
   EXPECT_LT(max_abs_diff(h_cpp, out->elements()[0].toTensor()), kTol);
+  ASSERT_GT(inside.logical_not().sum().item<int64_t>(), 0);  // some probes outside, marked
   // Gradients scale with 1/voxel and the random weights, so compare relatively.
   const double scale = g_cpp.abs().max().item<double>();
   EXPECT_LT(max_abs_diff(g_cpp, out->elements()[1].toTensor()), kTol * std::max(1.0, scale));
+}
+
+TEST(TorchScriptExport, AnswersOutsideTheMapAreMarked) {
+  SdfMap map = test::random_map(false, test::tilted_pose(), 7);
+  auto m = round_trip(map, "ts_outside");
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::nanf("");
+  const auto inside_point = test::probe_points(map, 200, 9).index({map.fused()->inside_any(test::probe_points(map, 200, 9))})[0];
+  const auto pts = torch::stack({torch::tensor({1e6f, 1e6f, 1e6f}), torch::tensor({nan, 0.f, 0.f}),
+                                 torch::tensor({inf, 0.f, 0.f}), inside_point});
+  const auto out = m.get_method("sdf_and_gradient")({pts}).toTuple();
+  const auto sdf = out->elements()[0].toTensor(), grad = out->elements()[1].toTensor();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_TRUE(std::isnan(sdf[i].item<float>())) << i;
+    EXPECT_EQ(grad[i].abs().sum().item<float>(), 0.f) << i;
+  }
+  EXPECT_TRUE(std::isfinite(sdf[3].item<float>()));
+  EXPECT_FALSE(m.get_method("observed")({pts}).toTensor()[0].item<bool>());
+  EXPECT_FALSE(m.get_method("inside")({pts}).toTensor()[1].item<bool>());
+  // Empty input: empty answers; float64 works; other dtypes raise a clear error.
+  const auto empty = m.get_method("sdf_and_gradient")({torch::zeros({0, 3})}).toTuple();
+  EXPECT_EQ(empty->elements()[0].toTensor().numel(), 0);
+  EXPECT_EQ(empty->elements()[1].toTensor().sizes(), (std::vector<int64_t>{0, 3}));
+  torch::NoGradGuard no_grad;
+  EXPECT_EQ(m.forward({pts.to(torch::kFloat64)}).toTensor().size(0), 4);
+  try {
+    m.forward({pts.to(torch::kFloat16)});
+    FAIL() << "float16 accepted";
+  } catch (const std::exception& e) {  // torch::jit::JITException
+    EXPECT_NE(std::string(e.what()).find("float32 or float64"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TorchScriptExport, DecoderMatchesForEveryActivation) {
@@ -375,7 +424,7 @@ TEST(TorchScriptExport, FusedVlMapTakesTheFirstSubmapAllocatedThere) {
   EXPECT_GT(n2, 100);
   EXPECT_GT(both, 0);
   // The SDF side is still the fused field's.
-  EXPECT_LT(max_abs_diff(m.fused()->forward(pts), ts.forward({pts}).toTensor()), kTol);
+  EXPECT_LT(max_abs_diff(marked_sdf(m, m.fused()->forward(pts), pts), ts.forward({pts}).toTensor()), kTol);
   EXPECT_EQ(ts_vl_outputs(ts, torch::zeros({0, 3})).vl.sizes(), (std::vector<int64_t>{0, 768}));
 }
 

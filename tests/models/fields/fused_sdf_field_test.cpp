@@ -99,7 +99,9 @@ TEST(FusedSdfField, MultiSubmapMapsRoundTripAndExport) {
   export_sdf_map(m, dir + "/m.pt");
   auto ts = torch::jit::load(dir + "/m.pt");
   const auto h_ts = ts.forward({pts}).toTensor();
-  EXPECT_LT((h_ts - h).abs().max().item<double>(), 1e-5);
+  const auto inside = m.fused()->inside_any(pts);  // outside every box the export answers NaN
+  EXPECT_TRUE(torch::equal(torch::isnan(h_ts), inside.logical_not()));
+  EXPECT_LT((h_ts - h).index({inside}).abs().max().item<double>(), 1e-5);
   const auto obs_ts = ts.get_method("observed")({pts}).toTensor();
   EXPECT_TRUE(torch::equal(obs_ts, observed_mask(m, pts)));
   EXPECT_EQ(ts.attr("num_submaps").toInt(), 2);

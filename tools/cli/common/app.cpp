@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "core/base/error.h"
+#include "core/base/memory_budget.h"
 #include "core/base/progress.h"
 #include "core/base/runtime.h"
 #include "core/base/version.h"
@@ -27,6 +28,10 @@ void add_common_options(CLI::App& app, CommonOptions& opts) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--config", opts.config_file, "JSON config file (defaults: configs/)")
       ->check(CLI::ExistingFile);
+  app.add_option("--memory-budget", opts.memory_budget_gb,
+                 "Refuse work estimated to need more memory than this, in GB (default: "
+                 "HIGS_MEMORY_BUDGET_GB, else 75 % of RAM)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--set", opts.overrides, "Override a config value: key.path=value (repeatable)");
   auto* quiet = app.add_flag("--quiet", opts.quiet, "Only warnings and errors; no progress bars");
   app.add_flag("--verbose", opts.verbose, "Debug messages too (SPDLOG_LEVEL also sets the level)")
@@ -49,6 +54,7 @@ void configure_logging(bool quiet, bool verbose) {
 void apply_runtime(const CommonOptions& opts) {
   configure_allocator();
   configure_threads(opts.threads);
+  if (opts.memory_budget_gb > 0) set_memory_budget_bytes(int64_t(opts.memory_budget_gb * 1024.0 * 1024.0 * 1024.0));
   configure_logging(opts.quiet, opts.verbose);
 }
 
@@ -64,13 +70,38 @@ void init_app(CLI::App& app, AppState& state) {
   app.fallthrough();  // common options may also follow the subcommand
 }
 
+namespace {
+
+// The error contract: one line "NAME: error: ..." on stderr (messages that
+// span lines, such as LibTorch's, are joined with "; ").
+void print_error_line(const std::string& name, const std::string& message) {
+  std::string line;
+  bool gap = false;
+  for (char c : message) {
+    if (c == '\n' || c == '\r') {
+      gap = !line.empty();
+      continue;
+    }
+    if (gap) line += "; ";
+    gap = false;
+    line += c;
+  }
+  while (!line.empty() && (line.back() == ' ' || line.back() == ';')) line.pop_back();
+  std::fprintf(stderr, "%s: error: %s\n", name.c_str(), line.c_str());
+}
+
+}  // namespace
+
 int run_guarded(const std::string& name, const std::function<int()>& body) {
   try {
     return body();
   } catch (const c10::Error& e) {
-    std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what_without_backtrace());
+    print_error_line(name, e.what_without_backtrace());
+  } catch (const std::bad_alloc&) {
+    print_error_line(name, "out of memory (the allocator refused a request); reduce the sizes or the frame "
+                           "count, or lower --memory-budget so that such work is refused before it starts");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
+    print_error_line(name, e.what());
   }
   return 1;
 }
@@ -78,8 +109,12 @@ int run_guarded(const std::string& name, const std::function<int()>& body) {
 int run_app(CLI::App& app, AppState& state, int argc, char** argv) {
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::Success& e) {  // --help, --help-all, --version
     return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // Argument errors follow the same contract as every other failure.
+    print_error_line(app.get_name(), std::string(e.what()) + " (see " + app.get_name() + " --help)");
+    return 1;
   }
   return run_guarded(app.get_name(), [&] {
     apply_runtime(state.opts);

@@ -15,6 +15,7 @@ namespace higs::cli {
 
 struct CommonOptions {
   int threads = 0;  // 0 = all cores
+  double memory_budget_gb = 0;  // 0 = HIGS_MEMORY_BUDGET_GB, else 75 % of RAM (core/base/memory_budget.h)
   std::string config_file;
   std::vector<std::string> overrides;  // --set key.path=value
   bool quiet = false;

@@ -19,4 +19,15 @@ std::unique_ptr<Dataset> open_cli_dataset(const std::string& spec, const Json& d
   return std::make_unique<SynthDataset>(c);
 }
 
+std::string dataset_path_of(const std::string& spec) {
+  if (parse_synth_spec(spec)) return "";
+  // "kind:PATH" (open_dataset's kinds are lower-case words) or a bare path.
+  const auto colon = spec.find(':');
+  if (colon != std::string::npos && colon > 0 &&
+      spec.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") == colon) {
+    return spec.substr(colon + 1);
+  }
+  return spec;
+}
+
 }  // namespace higs::cli

@@ -17,4 +17,8 @@ namespace higs::cli {
 std::unique_ptr<Dataset> open_cli_dataset(const std::string& spec, const Json& doc, Json& synth_config,
                                           bool features = false);
 
+// The file or folder a spec reads ("" for synth: specs), so that outputs
+// can be checked against it.
+std::string dataset_path_of(const std::string& spec);
+
 }  // namespace higs::cli

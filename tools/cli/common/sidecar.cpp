@@ -1,6 +1,7 @@
 #include "cli/common/sidecar.h"
 
 #include <ctime>
+#include <cstdio>
 #include <filesystem>
 
 #include "core/base/clock.h"
@@ -36,10 +37,24 @@ Json sidecar_header(const std::string& name, const std::string& weights_path) {
           {"git_commit", git_hash()}};
 }
 
+std::string weights_file_hash(const std::string& weights_path) {
+  const std::string bytes = read_file(weights_path);
+  uint64_t h = 1469598103934665603ull;  // FNV-1a 64
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
+  return std::string("fnv1a64:") + buf;
+}
+
 std::string write_sidecar(const std::string& weights_path, const Json& sidecar) {
   std::filesystem::path sc(weights_path);
   sc.replace_extension(".json");
-  write_file_atomic(sc.string(), sidecar.dump(2) + "\n");
+  Json j = sidecar;
+  j["weights_file_hash"] = weights_file_hash(weights_path);  // ties the pair together
+  write_file_atomic(sc.string(), j.dump(2) + "\n");
   return sc.string();
 }
 

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "cli/common/app.h"
+#include "core/base/output_paths.h"
 #include "cli/common/sdf_map_input.h"
 #include "core/base/error.h"
 #include "core/base/file_util.h"
@@ -77,8 +78,11 @@ void print_result(const SubmapAlignmentResult& r) {
 void run_align(const AppState& state, const AlignOptions& o) {
   const SubmapAlignmentConfig config = align_config(state, o);
   namespace fs = std::filesystem;
-  if (fs::exists(o.out) && fs::exists(o.input.map) && fs::equivalent(o.out, o.input.map)) {
-    throw Error("align: --out '" + o.out + "' is the input map; write the aligned map elsewhere");
+  require_output_not_input("--out", o.out, {{"--map", o.input.map}, {"--decoder", o.input.decoder}});
+  require_writable_file("--out", o.out);
+  if (!o.report.empty()) {
+    require_output_not_input("--report", o.report, {{"--map", o.input.map}, {"--out", o.out}});
+    require_writable_file("--report", o.report);
   }
   const SdfMap map = o.input.load();
   const SubmapAlignmentResult r = align_submaps(map, config);

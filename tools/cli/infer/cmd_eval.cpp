@@ -6,6 +6,8 @@
 
 #include "cli/common/app.h"
 #include "core/base/file_util.h"
+#include "core/base/output_paths.h"
+#include "core/mesh/mesh_ops.h"
 #include "core/mesh/mesh_metrics.h"
 #include "core/io/ply_io.h"
 
@@ -26,13 +28,18 @@ void run_eval(const AppState& state, const EvalOptions& o, bool threshold_set) {
   if (threshold_set) config.threshold_m = o.threshold_m;  // flags win over the config file
   config.validate("eval");
 
+  require_output_not_input("--out", o.out, {{"--mesh", o.mesh}, {"--gt", o.gt}, {"--observed", o.observed}});
+  require_writable_file("--out", o.out);
   const TriangleMesh pred = read_ply(o.mesh);
+  require_finite_vertices(pred, "--mesh '" + o.mesh + "'");
   const TriangleMesh gt = read_ply(o.gt);
+  require_finite_vertices(gt, "--gt '" + o.gt + "'");
   ReconstructionMetrics m;
   if (o.observed.empty()) {
     m = evaluate_mesh(pred, gt, config);
   } else {
     const TriangleMesh observed = read_ply(o.observed);
+    require_finite_vertices(observed, "--observed '" + o.observed + "'");
     m = evaluate_mesh_observed(pred, gt, config, observed.vertices);
   }
   Json out = m.to_json();

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "cli/common/app.h"
+#include "core/base/output_paths.h"
 #include "cli/common/sdf_map_input.h"
 #include "core/base/error.h"
 #include "models/decoders/vl_decoder.h"
@@ -23,6 +24,9 @@ struct ExportOptions {
 
 void run_export(const AppState& state, const ExportOptions& o) {
   resolve_config(state.opts, {});  // no settings of its own; rejects stray --set sections
+  require_output_not_input("--out", o.out, {{"--map", o.input.map}, {"--decoder", o.input.decoder},
+                                           {"--vl-decoder", o.vl_decoder}});
+  require_writable_file("--out", o.out);
   Json record;
   if (!o.input.map.empty()) {
     const SdfMap map = o.input.load();

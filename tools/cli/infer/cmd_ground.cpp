@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "cli/common/app.h"
+#include "core/base/output_paths.h"
 #include "cli/common/sdf_map_input.h"
 #include "cli/common/weights.h"
 #include "core/base/error.h"
@@ -45,9 +46,8 @@ void run_ground(const AppState& state, const GroundOptions& o) {
   if (!o.truth.empty() && o.truth.size() != 6) {
     throw Error("ground: --truth takes 6 numbers x0 y0 z0 x1 y1 z1, got " + std::to_string(o.truth.size()));
   }
-  if (std::filesystem::exists(o.out) && !std::filesystem::is_directory(o.out)) {
-    throw Error("ground: --out '" + o.out + "' exists and is not a folder");
-  }
+  StagedFolder staged("--out", o.out, {{"--map", o.input.map}, {"--decoder", o.input.decoder},
+                                       {"--vl-decoder", o.vl_decoder}});
   const SdfMap map = o.input.load();
   if (map.num_submaps() != 1) {
     throw Error("ground: '" + o.input.map + "' has " + std::to_string(map.num_submaps()) +
@@ -71,8 +71,6 @@ void run_ground(const AppState& state, const GroundOptions& o) {
   const torch::Tensor features = vl->features_no_grad(points);
   const FreeGroundingResult r = ground_free(points, features, text, config);
 
-  make_dirs(o.out);
-  const std::filesystem::path out(o.out);
   Json boxes = Json::array();
   for (const auto& b : r.boxes) boxes.push_back(b.to_json());
   Json result = {{"text", o.text},
@@ -86,14 +84,15 @@ void run_ground(const AppState& state, const GroundOptions& o) {
     truth = GroundingPlotBox{{o.truth[0], o.truth[1], o.truth[2]}, {o.truth[3], o.truth[4], o.truth[5]}};
     if (!r.boxes.empty()) result["top1_iou"] = box_iou(r.boxes[0].min, r.boxes[0].max, truth->min, truth->max);
   }
-  write_file_atomic((out / "boxes.json").string(), result.dump(2) + "\n");
+  write_file_atomic(staged.staged("boxes.json"), result.dump(2) + "\n");
   std::vector<GroundingPlotBox> drawn;
   for (size_t k = 0; k < std::min<size_t>(3, r.boxes.size()); ++k) drawn.push_back({r.boxes[k].min, r.boxes[k].max});
   const auto s = r.scores.contiguous();
-  write_grounding_plot_png((out / "ground.png").string(), ground_points_vector(points),
+  write_grounding_plot_png(staged.staged("ground.png"), ground_points_vector(points),
                            std::vector<float>(s.data_ptr<float>(), s.data_ptr<float>() + s.numel()), drawn, truth,
                            {"\"" + o.text + "\"", 720});
-  write_effective_config(o.out, {{"ground", config.to_json()}, {"input", o.input.to_json()}});
+  write_effective_config(staged.path(), {{"ground", config.to_json()}, {"input", o.input.to_json()}});
+  staged.commit();
   if (r.boxes.empty()) {
     std::printf("no box for \"%s\"\n", o.text.c_str());
   } else {

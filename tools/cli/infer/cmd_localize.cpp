@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "cli/common/app.h"
+#include "core/base/output_paths.h"
 #include "cli/common/dataset_input.h"
 #include "cli/common/sdf_map_input.h"
 #include "cli/common/trajectory_outputs.h"
@@ -29,14 +30,15 @@ void run_localize(const AppState& state, const LocalizeOptions& o) {
   const LocalizeConfig config = LocalizeConfig::from_json(doc.value("localize", Json::object()), "localize");
   std::optional<Eigen::Matrix4d> initial;
   if (!o.initial_pose.empty()) initial = parse_pose_text(o.initial_pose, "--initial-pose");
-  make_dirs(o.out);
+  StagedFolder staged("--out", o.out, {{"--dataset", dataset_path_of(o.dataset)}, {"--map", o.input.map},
+                                       {"--decoder", o.input.decoder}, {"--initial-pose", o.initial_pose}});
   const SdfMap map = o.input.load();
   Json synth_config;
   auto ds = open_cli_dataset(o.dataset, doc, synth_config);
   spdlog::info("localize: {} frames of '{}' against '{}' ({} submap(s))", ds->size(), o.dataset, o.input.map,
                map.num_submaps());
   LocalizeResult r = run_localization(*ds, map, config, o.odometry, initial);
-  write_trajectory_outputs(o.out, r.estimate, Trajectory{}, r.reference, &map, "localize: " + o.dataset);
+  write_trajectory_outputs(staged.path(), r.estimate, Trajectory{}, r.reference, &map, "localize: " + o.dataset);
   Json& m = r.metrics;
   m["dataset"] = o.dataset;
   m["map"] = o.input.map;
@@ -44,8 +46,9 @@ void run_localize(const AppState& state, const LocalizeOptions& o) {
                     {"initial_pose", o.initial_pose}};
   if (!synth_config.is_null()) effective["synth"] = synth_config;
   m["config"] = effective;
-  write_file_atomic((std::filesystem::path(o.out) / "metrics.json").string(), m.dump(2) + "\n");
-  write_effective_config(o.out, effective);
+  write_file_atomic(staged.staged("metrics.json"), m.dump(2) + "\n");
+  write_effective_config(staged.path(), effective);
+  staged.commit();
   if (m.contains("ate")) {
     std::printf("%-28s %.2f\n", "ATE (cm, se3-aligned)", 100 * m["ate"]["translation_m"]["rmse"].get<double>());
     std::printf("%-28s %.2f\n", "ATE (cm, map frame)",

@@ -15,6 +15,7 @@
 #include "core/data/open_dataset.h"
 #include "core/base/error.h"
 #include "core/base/file_util.h"
+#include "core/base/output_paths.h"
 #include "core/io/ply_io.h"
 #include "core/viz/sdf_slice.h"
 #include "models/encoders/sdf_encoder.h"
@@ -56,6 +57,10 @@ Json run_map(const AppState& state, const MapOptions& o) {
   if (!o.init.empty()) config.mapping.initialisation = o.init;
   if (!o.semantics.empty()) config.mapping.vl.semantics = o.semantics;
   config.validate("map");
+  // The outputs appear together at the end (a crash leaves the old ones);
+  // an unwritable --out fails here, before any work.
+  StagedFolder staged("--out", o.out, {{"--dataset", dataset_path_of(o.dataset)}, {"--decoder", o.decoder},
+                                       {"--vl-decoder", o.vl_decoder}, {"--encoder-dir", o.encoder_dir}});
   const std::string decoder_path = o.decoder.empty() ? default_weights_path("sdf_decoder.pt") : o.decoder;
   SdfDecoder decoder = load_sdf_decoder(decoder_path);
   std::vector<SdfEncoder> encoders;
@@ -89,26 +94,24 @@ Json run_map(const AppState& state, const MapOptions& o) {
 
   // Outputs: map, mesh, metrics, effective config.
   const auto t0 = std::chrono::steady_clock::now();
-  make_dirs(o.out);
-  const std::filesystem::path out(o.out);
   r.map.info["dataset_spec"] = o.dataset;
   std::string map_decoder = decoder_path;
   if (config.mapping.initialisation == "no-ed") {
     // The decoder was trained with this map: it travels with it.
-    map_decoder = (out / "decoder.pt").string();
-    save_sdf_decoder(map_decoder, r.mapping.field->decoder());
+    map_decoder = staged.final("decoder.pt");
+    save_sdf_decoder(staged.staged("decoder.pt"), r.mapping.field->decoder());
     if (r.mapping.vl_decoder) {
-      vl_decoder_path = (out / "vl_decoder.pt").string();
-      save_vl_decoder(vl_decoder_path, r.mapping.vl_decoder);
+      vl_decoder_path = staged.final("vl_decoder.pt");
+      save_vl_decoder(staged.staged("vl_decoder.pt"), r.mapping.vl_decoder);
     }
   }
   r.map.info["decoder_file"] = map_decoder;
   if (r.mapping.vl_grid) r.map.info["vl_decoder_file"] = vl_decoder_path;
-  save_sdf_map((out / "map.higs").string(), r.map);
-  write_ply((out / "mesh.ply").string(), r.mesh);
-  write_map_slice((out / "sdf_slice.png").string(), r.map, o.slice_z_m);
+  save_sdf_map(staged.staged("map.higs"), r.map);
+  write_ply(staged.staged("mesh.ply"), r.mesh);
+  write_map_slice(staged.staged("sdf_slice.png"), r.map, o.slice_z_m);
   Json& m = r.metrics;
-  m["map_file_bytes"] = static_cast<int64_t>(std::filesystem::file_size(out / "map.higs"));
+  m["map_file_bytes"] = static_cast<int64_t>(std::filesystem::file_size(staged.staged("map.higs")));
   m["time_breakdown_s"]["writing"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   m["time_s"] = m["time_s"].get<double>() + m["time_breakdown_s"]["writing"].get<double>();
@@ -118,8 +121,9 @@ Json run_map(const AppState& state, const MapOptions& o) {
   Json effective = {{"map", config.to_json()}};
   if (!synth_config.is_null()) effective["synth"] = synth_config;
   m["config"] = effective;
-  write_file_atomic((out / "metrics.json").string(), m.dump(2) + "\n");
-  write_effective_config(o.out, effective);
+  write_file_atomic(staged.staged("metrics.json"), m.dump(2) + "\n");
+  write_effective_config(staged.path(), effective);
+  staged.commit();
   spdlog::info("map: wrote '{}' in {:.1f} s", o.out, m["time_s"].get<double>());
   return m;
 }

@@ -2,9 +2,11 @@
 // points.
 #include <spdlog/spdlog.h>
 
+#include <limits>
 #include <memory>
 
 #include "cli/common/app.h"
+#include "core/base/output_paths.h"
 #include "cli/common/sdf_map_input.h"
 #include "core/io/point_table_io.h"
 #include "core/base/progress.h"
@@ -22,6 +24,9 @@ struct QueryOptions {
 
 void run_query(const AppState& state, const QueryOptions& o) {
   resolve_config(state.opts, {});  // no settings of its own; rejects stray --set sections
+  require_output_not_input("--out", o.out, {{"--points", o.points}, {"--map", o.input.map},
+                                           {"--decoder", o.input.decoder}});
+  require_writable_file("--out", o.out);
   SdfMap map = o.input.load();
   // The world field (Submap Fusion over every submap; one submap = its field).
   FusedSdfField field = map.fused();
@@ -43,6 +48,12 @@ void run_query(const AppState& state, const QueryOptions& o) {
       std::tie(sdf, grad) = field->sdf_and_gradient(p);
     }
     torch::NoGradGuard no_grad;
+    // Outside every submap's box (or at a NaN / inf point) the map knows
+    // nothing: SDF NaN and gradient 0 instead of the decoder's answer to zero
+    // features, as the exported TorchScript map does.
+    const torch::Tensor known = field->inside_any(p);
+    sdf = torch::where(known, sdf, torch::full_like(sdf, std::numeric_limits<float>::quiet_NaN()));
+    if (grad.defined()) grad = torch::where(known.unsqueeze(1), grad, torch::zeros_like(grad));
     const torch::Tensor observed = observed_mask(map, p).to(torch::kFloat32).unsqueeze(1);
     rows.push_back(o.no_gradient ? torch::cat({p, sdf.unsqueeze(1), observed}, 1)
                                  : torch::cat({p, sdf.unsqueeze(1), grad, observed}, 1));
@@ -80,7 +91,8 @@ void add_query_command(CLI::App& app, AppState& state) {
       "  .npy = float32 array [N,8] or [N,5]; .csv = comma-separated with a header row;\n"
       "  anything else = space-separated text with a '# x y z ...' first line.\n"
       "  observed = 1 inside the map's observed space, else 0 (values there are not\n"
-      "  backed by data; outside the grid bounds the features are zero).");
+      "  backed by data). Outside every grid box, and at NaN / inf points, sdf = nan\n"
+      "  and the gradient is 0: the map knows nothing there.");
   o->input.add_options(cmd, true);
   cmd->add_option("--points", o->points, "Points file (.ply, .npy or text)")
       ->required()

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "cli/common/app.h"
+#include "core/base/output_paths.h"
 #include "core/io/image_write.h"
 #include "core/viz/mesh_render.h"
 #include "cli/common/sdf_map_input.h"
@@ -39,6 +40,9 @@ void run_render(const AppState& state, const RenderOptions& o) {
   config.validate("render");
 
   if (o.mesh.empty() == o.map_input.map.empty()) throw Error("render: give exactly one of --mesh and --map");
+  require_output_not_input("--out", o.out, {{"--mesh", o.mesh}, {"--map", o.map_input.map},
+                                           {"--decoder", o.map_input.decoder}});
+  require_writable_file("--out", o.out);
   TriangleMesh mesh;
   if (!o.mesh.empty()) {
     mesh = read_ply(o.mesh);

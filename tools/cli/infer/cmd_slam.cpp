@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "cli/common/app.h"
+#include "core/base/output_paths.h"
 #include "cli/common/dataset_input.h"
 #include "cli/common/trajectory_outputs.h"
 #include "cli/common/weights.h"
@@ -55,7 +56,8 @@ void run_slam_command(const AppState& state, const SlamOptions& o) {
   SlamRunConfig config = SlamRunConfig::from_json(doc.value("slam", Json::object()), "slam");
   if (o.no_tracking) config.slam.track_frames = false;  // flags win over the config
   config.validate("slam");
-  make_dirs(o.out);  // fail before any work when --out cannot be created
+  // Outputs appear together at the end; an unwritable --out fails now.
+  StagedFolder staged("--out", o.out, {{"--dataset", dataset_path_of(o.dataset)}, {"--decoder", o.decoder}});
   const std::string decoder_path = o.decoder.empty() ? default_weights_path("sdf_decoder.pt") : o.decoder;
   SdfDecoder decoder = load_sdf_decoder(decoder_path);
   Json synth_config;
@@ -66,13 +68,12 @@ void run_slam_command(const AppState& state, const SlamOptions& o) {
   if (o.align) align = SubmapAlignmentConfig::from_json(doc.value("align", Json::object()), "align");
   SlamRunResult r = run_slam(*ds, decoder, config, o.odometry, align ? &*align : nullptr);
 
-  const std::filesystem::path out(o.out);
   r.map.info["dataset_spec"] = o.dataset;
   r.map.info["decoder_file"] = decoder_path;
-  save_sdf_map((out / "map.higs").string(), r.map);
-  write_ply((out / "mesh.ply").string(), r.mesh);
-  write_fused_slice((out / "sdf_slice.png").string(), r.map, o.slice_z_m);
-  write_trajectory_outputs(o.out, r.estimate, r.odometry, r.reference, &r.map,
+  save_sdf_map(staged.staged("map.higs"), r.map);
+  write_ply(staged.staged("mesh.ply"), r.mesh);
+  write_fused_slice(staged.staged("sdf_slice.png"), r.map, o.slice_z_m);
+  write_trajectory_outputs(staged.path(), r.estimate, r.odometry, r.reference, &r.map,
                            "slam: " + o.dataset + " (" + o.odometry + (config.slam.track_frames ? " + SLAM)" : " + mapping)"));
   Json& m = r.metrics;
   m["dataset"] = o.dataset;
@@ -81,8 +82,9 @@ void run_slam_command(const AppState& state, const SlamOptions& o) {
   if (align) effective["align"] = align->to_json();
   if (!synth_config.is_null()) effective["synth"] = synth_config;
   m["config"] = effective;
-  write_file_atomic((out / "metrics.json").string(), m.dump(2) + "\n");
-  write_effective_config(o.out, effective);
+  write_file_atomic(staged.staged("metrics.json"), m.dump(2) + "\n");
+  write_effective_config(staged.path(), effective);
+  staged.commit();
   std::printf("%-28s %s\n", "frames / keyframes / submaps",
               (std::to_string(m["frames"].get<int64_t>()) + " / " + std::to_string(m["keyframes"].get<int64_t>()) +
                " / " + std::to_string(m["submaps"].get<int64_t>()))

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "cli/common/app.h"
+#include "core/base/output_paths.h"
 #include "core/viz/dataset_preview.h"
 #include "core/data/synth_dataset.h"
 #include "core/data/synth_folder.h"
@@ -30,19 +31,18 @@ void run_synth(const AppState& state, const SynthOptions& o, bool seed_set, bool
   if (frames_set) config.frames = o.frames;
   config.validate("synth");
 
+  StagedFolder staged("--out", o.out);  // the folder appears complete or not at all
   const auto t0 = std::chrono::steady_clock::now();
   const SynthDataset ds(config);
   spdlog::info("synth: seed {}, {} objects, {} frames, {} utterances", config.seed,
                ds.scene().objects.size(), ds.size(), ds.utterances().utterances.size());
-  make_dirs(o.out);
   SynthFolderContent content;
   content.utterances = ds.utterances();
   content.info = config.to_json();
-  write_synth_folder(ds, o.out, content);
-  if (o.preview_frames > 0) {
-    write_preview_png(ds, (std::filesystem::path(o.out) / "preview.png").string(), o.preview_frames);
-  }
-  write_effective_config(o.out, Json{{"synth", config.to_json()}});
+  write_synth_folder(ds, staged.path(), content);
+  if (o.preview_frames > 0) write_preview_png(ds, staged.staged("preview.png"), o.preview_frames);
+  write_effective_config(staged.path(), Json{{"synth", config.to_json()}});
+  staged.commit();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   spdlog::info("synth: wrote '{}' in {:.1f} s", o.out, s);
 }

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "cli/common/app.h"
+#include "core/base/output_paths.h"
 #include "cli/common/sidecar.h"
 #include "cli/train/training_sidecar.h"
 #include "core/base/error.h"
@@ -59,6 +60,7 @@ void run_train_decoder(const AppState& state, TrainDecoderOptions o) {
     throw Error("higs_train decoder: --feature '" + o.feature + "' is not a decoder; use sdf or vl");
   }
   if (o.out.empty()) o.out = "weights/" + o.feature + "_decoder.pt";
+  require_writable_file("--out", o.out);  // before hours of training, not after
   if (o.feature == "vl") return run_train_vl_decoder(state, o);
   const Json doc = resolve_config(state.opts, {"train_decoder"});
   DecoderTrainingConfig config =

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "cli/common/app.h"
+#include "core/base/output_paths.h"
 #include "cli/common/sidecar.h"
 #include "cli/train/training_sidecar.h"
 #include "cli/common/weights.h"
@@ -39,6 +40,7 @@ void run_train_vl_encoder(const AppState& state, const TrainEncoderOptions& o) {
   const std::string decoder_path = o.decoder.empty() ? default_weights_path("vl_decoder.pt") : o.decoder;
   VlDecoder decoder = load_vl_decoder(decoder_path);
   make_dirs(o.out_dir);
+  require_writable_file("--out-dir", o.out_dir + "/.probe");  // before training, not after
   const std::filesystem::path dir(o.out_dir);
   const VlEncoderTrainingResult r = train_vl_encoders(config, decoder, (dir / "vl_encoder.ckpt").string(), o.resume);
   for (size_t l = 0; l < r.encoders.size(); ++l) {
@@ -78,6 +80,7 @@ void run_train_encoder(const AppState& state, const TrainEncoderOptions& o) {
   SdfDecoder decoder = load_sdf_decoder(decoder_path);
 
   make_dirs(o.out_dir);
+  require_writable_file("--out-dir", o.out_dir + "/.probe");  // before training, not after
   const std::filesystem::path dir(o.out_dir);
   const std::string checkpoint = (dir / "sdf_encoder.ckpt").string();
   const EncoderTrainingResult r = train_sdf_encoders(config, decoder, checkpoint, o.resume);
