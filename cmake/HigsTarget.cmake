@@ -18,6 +18,13 @@ option(HIGS_WERROR "Treat compiler warnings as errors" OFF)
 # AddressSanitizer + UndefinedBehaviorSanitizer on every project target
 # (tools/test.sh --sanitize builds the core library and its tests this way).
 option(HIGS_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+# libFuzzer executables for the parsers (tests/fuzz; clang only). Every
+# target gets libFuzzer's coverage instrumentation so that the parsers in
+# the libraries guide the fuzzer, not just the entry point.
+option(HIGS_FUZZ "Build libFuzzer targets (clang only)" OFF)
+if(HIGS_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "HIGS_FUZZ needs clang (CXX=clang++)")
+endif()
 
 add_library(higs_torch_pch OBJECT ${CMAKE_SOURCE_DIR}/cmake/torch_pch.cpp)
 target_link_libraries(higs_torch_pch PRIVATE ${TORCH_LIBRARIES} Eigen3::Eigen
@@ -38,6 +45,10 @@ function(higs_target_defaults target)
     target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
       -fno-sanitize-recover=undefined)
     target_link_options(${target} PUBLIC -fsanitize=address,undefined)
+  endif()
+  if(HIGS_FUZZ)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+    target_link_options(${target} PUBLIC -fsanitize=fuzzer-no-link)
   endif()
 endfunction()
 higs_target_defaults(higs_torch_pch)

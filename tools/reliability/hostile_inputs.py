@@ -81,6 +81,11 @@ class Sweep:
                 verdict = "silent"
             elif status != 1 or len(lines) != 1 or ": error: " not in lines[0]:
                 verdict = "bad error"
+        elif expect == "error or same":  # a harmless flip may load, but must answer as before
+            if status == 0 and not check():
+                verdict = "silent"
+            elif status != 0 and (status != 1 or len(lines) != 1 or ": error: " not in lines[0]):
+                verdict = "bad error"
         elif expect == "ok":
             if status != 0:
                 verdict = "bad error"
@@ -133,12 +138,16 @@ def main():
     for frac in [0.0, 0.01, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99]:
         p = s.write(f"trunc_{frac}.higs", good[: int(len(good) * frac)])
         s.case("map file", f"truncated to {frac:.0%}", q + ["mesh", "--map", p, "--out", s.path("m.ply")])
+    subprocess.run([infer, "--quiet", "query", "--map", m, "--points", s.path("pts.txt"), "--out",
+                    s.path("q_ref.csv")], capture_output=True, check=True)
+    reference = open(s.path("q_ref.csv")).read()
     for k in range(24):
         b = bytearray(good)
         b[(k * 7919 + 13) % len(b)] ^= 1 << (k % 8)
         p = s.write(f"flip_{k}.higs", bytes(b))
         s.case("map file", f"bit flip {k}", q + ["query", "--map", p, "--points", s.path("pts.txt"), "--out",
-                                                 s.path("q.csv")])
+                                                 s.path("q.csv")], expect="error or same",
+               check=lambda: open(s.path("q.csv")).read() == reference)
     s.case("map file", "a PLY as map", q + ["mesh", "--map", mesh, "--out", s.path("m.ply")])
     s.case("map file", "a folder as map", q + ["mesh", "--map", s.path("run"), "--out", s.path("m.ply")])
     s.case("map file", "missing map", q + ["mesh", "--map", s.path("none.higs"), "--out", s.path("m.ply")])
@@ -156,11 +165,15 @@ def main():
 
     # --- points files ----------------------------------------------------
     texts = {"letters in a row": "5 8 1abc\n", "two numbers": "1 2\n", "header only": "x y z\n",
-             "empty": "", "binary garbage": "\x00\x01\x02\xff" * 10, "four numbers": "1 2 3 4\n",
+             "empty": "", "binary garbage": "\x00\x01\x02\xff" * 10,
              "bad second row": "0 0 0\n1 x 2\n"}
     for name, text in texts.items():
         p = s.write("p_" + name.replace(" ", "_") + ".txt", text)
         s.case("points", name, q + ["query", "--map", m, "--points", p, "--out", s.path("q.csv")])
+    # Further columns (e.g. LiDAR intensity) are documented as ignored.
+    s.case("points", "four numbers (x y z + intensity)", q + ["query", "--map", m, "--points",
+                                                              s.write("p4.txt", "1 2 3 4\n"), "--out", s.path("q4.csv")],
+           expect="ok")
     s.case("points", "npy [4,2]", q + ["query", "--map", m, "--points", s.write("p42.npy", npy_bytes("(4, 2)", payload=b"\0" * 32)),
                                        "--out", s.path("q.csv")])
     s.case("points", "npy int32", q + ["query", "--map", m, "--points",
@@ -199,8 +212,10 @@ def main():
         s.case("eval", name + " in --gt", q + ["eval", "--mesh", gt, "--gt", p, "--out", s.path("e.json")])
     s.case("eval", "face index out of range", q + ["eval", "--mesh", s.write("oor.ply", ply(tri, [(0, 1, 7)])),
                                                    "--gt", gt, "--out", s.path("e.json")])
-    s.case("eval", "no faces, no points", q + ["eval", "--mesh", s.write("none.ply", ply([], [])), "--gt", gt,
-                                               "--out", s.path("e.json")])
+    # An empty reconstruction is a valid input: it scores F = 0, distances null.
+    s.case("eval", "empty mesh scores zero", q + ["eval", "--mesh", s.write("none.ply", ply([], [])), "--gt", gt,
+                                                  "--out", s.path("e0.json")], expect="ok",
+           check=lambda: json.load(open(s.path("e0.json")))["fscore"] == 0.0)
     s.case("eval", "lying vertex count", q + ["eval", "--mesh", s.write("lie.ply", ply(tri, [], 10 ** 9)), "--gt",
                                               gt, "--out", s.path("e.json")])
 
