@@ -138,14 +138,16 @@ def main():
     for frac in [0.0, 0.01, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99]:
         p = s.write(f"trunc_{frac}.higs", good[: int(len(good) * frac)])
         s.case("map file", f"truncated to {frac:.0%}", q + ["mesh", "--map", p, "--out", s.path("m.ply")])
-    subprocess.run([infer, "--quiet", "query", "--map", m, "--points", s.path("pts.txt"), "--out",
+    # Flipped maps are queried at every vertex of the map's mesh, so that a
+    # flip in the features near the surface changes the answer.
+    subprocess.run([infer, "--quiet", "query", "--map", m, "--points", mesh, "--no-gradient", "--out",
                     s.path("q_ref.csv")], capture_output=True, check=True)
     reference = open(s.path("q_ref.csv")).read()
     for k in range(24):
         b = bytearray(good)
         b[(k * 7919 + 13) % len(b)] ^= 1 << (k % 8)
         p = s.write(f"flip_{k}.higs", bytes(b))
-        s.case("map file", f"bit flip {k}", q + ["query", "--map", p, "--points", s.path("pts.txt"), "--out",
+        s.case("map file", f"bit flip {k}", q + ["query", "--map", p, "--points", mesh, "--no-gradient", "--out",
                                                  s.path("q.csv")], expect="error or same",
                check=lambda: open(s.path("q.csv")).read() == reference)
     s.case("map file", "a PLY as map", q + ["mesh", "--map", mesh, "--out", s.path("m.ply")])

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <limits>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -36,7 +37,15 @@ bool kind_matches(const Json& j, std::string& expected) {
     return j.is_boolean();
   } else if constexpr (std::is_integral_v<T>) {
     expected = std::is_unsigned_v<T> ? "non-negative integer" : "integer";
-    return std::is_unsigned_v<T> ? j.is_number_unsigned() : j.is_number_integer();
+    if (!(std::is_unsigned_v<T> ? j.is_number_unsigned() : j.is_number_integer())) return false;
+    // In T's range: 10000000000 for an int is refused, not wrapped.
+    const bool fits = j.is_number_unsigned()
+                          ? j.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<T>::max())
+                          : j.get<int64_t>() >= static_cast<int64_t>(std::numeric_limits<T>::min()) &&
+                                (std::is_unsigned_v<T> ||
+                                 j.get<int64_t>() <= static_cast<int64_t>(std::numeric_limits<T>::max()));
+    if (!fits) expected += " that fits in " + std::to_string(sizeof(T) * 8) + " bits";
+    return fits;
   } else if constexpr (std::is_floating_point_v<T>) {
     expected = "number";
     return j.is_number();

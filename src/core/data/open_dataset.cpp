@@ -15,6 +15,13 @@ namespace higs {
 namespace fs = std::filesystem;
 namespace {
 
+// The spec kinds in one line, for errors (the executables' --help lists them
+// with their layouts, dataset_spec_help()).
+constexpr const char* kSpecList =
+    "accepted: synth:SEED[:FRAMES], synthdir:PATH, tum:PATH, scannet:PATH, replica:PATH, 7scenes:PATH, "
+    "kitti:PATH, or the PATH of a folder in one of these layouts (see 'higs_infer map --help')";
+
+
 bool has_ext(const fs::path& dir, const std::string& ext) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
@@ -42,7 +49,7 @@ int64_t parse_count(const std::string& s, const std::string& spec, const char* w
   } catch (const std::exception&) {
   }
   throw Error("dataset spec '" + spec + "': " + what + " '" + s +
-              "' is not a non-negative integer\n" + dataset_spec_help());
+              "' is not a non-negative integer; " + kSpecList);
 }
 
 }  // namespace
@@ -97,7 +104,7 @@ std::unique_ptr<Dataset> open_dataset(const std::string& spec) {
     kind.clear();
     rest = spec;
   }
-  if (spec.empty()) throw Error("empty dataset spec\n" + dataset_spec_help());
+  if (spec.empty()) throw Error(std::string("empty dataset spec; ") + kSpecList);
 
   if (const auto synth = parse_synth_spec(spec)) {
     SynthDatasetConfig o;
@@ -107,14 +114,14 @@ std::unique_ptr<Dataset> open_dataset(const std::string& spec) {
   }
   if (kind.empty()) {
     if (!fs::exists(rest)) {
-      throw Error("dataset '" + spec + "': no such folder\n" + dataset_spec_help());
+      throw Error("dataset '" + spec + "': no such folder; " + kSpecList);
     }
     kind = detect_dataset_format(rest);
     if (kind.empty()) {
-      throw Error("dataset folder '" + rest + "': format not recognised\n" + dataset_spec_help());
+      throw Error("dataset folder '" + rest + "': format not recognised; " + kSpecList);
     }
   }
-  if (rest.empty()) throw Error("dataset spec '" + spec + "' lacks a PATH\n" + dataset_spec_help());
+  if (rest.empty()) throw Error("dataset spec '" + spec + "' lacks a PATH; " + kSpecList);
   if (kind == "synthdir") return std::make_unique<SynthFolderDataset>(rest);
   if (kind == "tum") return std::make_unique<TumDataset>(rest);
   if (kind == "scannet") return std::make_unique<ScanNetDataset>(rest);

@@ -1,4 +1,5 @@
 #include "core/base/config.h"
+#include "core/base/error.h"
 
 #include <gtest/gtest.h>
 
@@ -34,6 +35,19 @@ struct Outer {
     return c;
   }
 };
+
+TEST(Config, IntegersOutsideTheirTypeAreRefusedNotWrapped) {
+  Json j = {{"steps", 10000000000LL}};
+  try {
+    Inner::from_json(j, "x");
+    FAIL() << "10000000000 read into an int";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'x.steps': expected integer that fits in 32 bits"), std::string::npos)
+        << e.what();
+  }
+  j["steps"] = -2147483648LL;
+  EXPECT_EQ(Inner::from_json(j, "x").steps, -2147483647 - 1);
+}
 
 TEST(Config, DefaultsWhenAbsent) {
   const Outer c = Outer::from_json(Json::object(), "grid");

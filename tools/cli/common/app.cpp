@@ -7,6 +7,8 @@
 
 #include <c10/util/Exception.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <thread>
 
 #include "core/base/error.h"
@@ -17,6 +19,25 @@
 
 namespace higs::cli {
 
+namespace {
+
+CLI::Validator number_check(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& in) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(in.c_str(), &end);
+        const bool number = end != in.c_str() && *end == '\0' && std::isfinite(v);
+        if (number && (allow_zero ? v >= 0 : v > 0)) return "";
+        return std::string("must be a number ") + (allow_zero ? ">= 0" : "> 0") + ", got '" + in + "'";
+      },
+      allow_zero ? "NONNEGATIVE" : "POSITIVE");
+}
+
+}  // namespace
+
+const CLI::Validator kPositive = number_check(false);
+const CLI::Validator kNonNegative = number_check(true);
+
 std::string version_string() {
   return std::string("higs ") + higs::version() + " (" + higs::git_hash() + ", libtorch " +
          TORCH_VERSION + ")";
@@ -25,13 +46,13 @@ std::string version_string() {
 void add_common_options(CLI::App& app, CommonOptions& opts) {
   app.set_version_flag("--version", version_string());
   app.add_option("--threads", opts.threads, "Torch intra-op threads (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   app.add_option("--config", opts.config_file, "JSON config file (defaults: configs/)")
       ->check(CLI::ExistingFile);
   app.add_option("--memory-budget", opts.memory_budget_gb,
                  "Refuse work estimated to need more memory than this, in GB (default: "
                  "HIGS_MEMORY_BUDGET_GB, else 75 % of RAM)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   app.add_option("--set", opts.overrides, "Override a config value: key.path=value (repeatable)");
   auto* quiet = app.add_flag("--quiet", opts.quiet, "Only warnings and errors; no progress bars");
   app.add_flag("--verbose", opts.verbose, "Debug messages too (SPDLOG_LEVEL also sets the level)")

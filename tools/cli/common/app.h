@@ -13,6 +13,11 @@
 
 namespace higs::cli {
 
+// Number checks for options with a plain message ("must be a number > 0,
+// got '0'"), where CLI11's own quote a range up to the largest double.
+extern const CLI::Validator kPositive;
+extern const CLI::Validator kNonNegative;
+
 struct CommonOptions {
   int threads = 0;  // 0 = all cores
   double memory_budget_gb = 0;  // 0 = HIGS_MEMORY_BUDGET_GB, else 75 % of RAM (core/base/memory_budget.h)

@@ -121,7 +121,7 @@ void add_align_command(CLI::App& app, AppState& state) {
   cmd->add_option("--iterations", o->iterations, "Adam steps per level, then of the SDF stage (e.g. 45,45,10)")
       ->delimiter(',');
   cmd->add_option("--radius", o->radius_m, "Trust-region radius in m (||(1 m * omega, v)||; ~ the expected error)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   cmd->footer(
       "Submap 0 stays fixed. Config section \"align\" (configs/align.json): levels, level_iterations,\n"
       "level_learning_rates, final_stage, final_iterations, final_learning_rate, final_lr_factor,\n"

@@ -73,7 +73,7 @@ void add_eval_command(CLI::App& app, AppState& state) {
   cmd->add_option("--gt", o->gt, "Ground-truth mesh (.ply)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Metrics file (.json)")->required();
   cmd->add_option("--threshold", o->threshold_m, "F-score distance threshold in metres")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_option("--observed", o->observed,
                   "Observed points (.ply, e.g. back-projected depth): only ground truth within "

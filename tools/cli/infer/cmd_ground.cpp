@@ -121,7 +121,7 @@ void add_ground_command(CLI::App& app, AppState& state) {
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--vl-decoder", o->vl_decoder, "VL decoder weights (default: weights/vl_decoder.pt)");
   cmd->add_option("--surface-voxel", o->surface_voxel_m, "Spacing of the surface query points in metres")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_option("--truth", o->truth, "Ground-truth box x0 y0 z0 x1 y1 z1 (drawn green; IoU in boxes.json)")
       ->expected(6);

@@ -171,7 +171,7 @@ void add_map_command(CLI::App& app, AppState& state) {
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--decoder", o->decoder, "SDF decoder weights (default: weights/sdf_decoder.pt)");
   cmd->add_option("--epochs", o->epochs, "Mapping epochs (default: config map.mapping.epochs, 20)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   cmd->add_option("--init", o->init, "Initialisation: full (encoders), no-e (random features), no-ed (also a new decoder); default: config")
       ->check(CLI::IsMember({"full", "no-e", "no-ed"}));
   cmd->add_option("--encoders", o->encoder_dir,
@@ -189,7 +189,7 @@ void add_map_command(CLI::App& app, AppState& state) {
   CLI::App* demo = app.add_subcommand("demo", "Map synth:0 end to end and print a summary table");
   demo->add_option("--out", d->out, "Output folder")->capture_default_str();
   demo->add_option("--decoder", d->decoder, "SDF decoder weights (default: weights/sdf_decoder.pt)");
-  demo->add_option("--epochs", d->epochs, "Mapping epochs (default 20)")->check(CLI::NonNegativeNumber);
+  demo->add_option("--epochs", d->epochs, "Mapping epochs (default 20)")->check(kNonNegative);
   demo->add_option("--semantics", d->semantics, "VL field: auto, on, off (default: config, auto)")
       ->check(CLI::IsMember({"auto", "on", "off"}));
   demo->callback([&state, d] { state.action = [&state, d] { print_summary(run_map(state, *d)); }; });

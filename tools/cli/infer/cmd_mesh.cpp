@@ -66,7 +66,7 @@ void add_mesh_command(CLI::App& app, AppState& state) {
   o->input.add_options(cmd, true);
   cmd->add_option("--out", o->out, "Output mesh (.ply)")->required();
   cmd->add_option("--voxel", o->voxel_m, "Marching-cubes lattice spacing in metres")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_option("--color", o->color,
                   "Vertex colours: none, or vl-pca (first 3 principal components of the decoded VL features)")

@@ -100,7 +100,7 @@ void add_query_command(CLI::App& app, AppState& state) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Output table (.csv, .npy or text)")->required();
   cmd->add_option("--batch", o->batch, "Points per batch")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_flag("--no-gradient", o->no_gradient, "SDF only (no autograd, faster)");
   cmd->callback([&state, o] { state.action = [&state, o] { run_query(state, *o); }; });

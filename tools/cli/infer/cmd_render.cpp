@@ -83,18 +83,18 @@ void add_render_command(CLI::App& app, AppState& state) {
   cmd->add_option("--mesh", o->mesh, "Input mesh (PLY)");
   o->map_input.add_options(cmd, false);
   cmd->add_option("--map-voxel", o->map_voxel_m, "Marching-cubes spacing for --map (m)")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Output picture (.png or .jpg)")->required();
   cmd->add_option("--view", o->view,
                   "top | oblique | pose:\"tx ty tz qx qy qz qw\" (T_world_cam, OpenCV camera)")
       ->capture_default_str();
   cmd->add_option("--width", o->width, "Image width (default: config render.width, 640)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--height", o->height, "Image height (default: config render.height, 480)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--hfov", o->hfov_deg, "Horizontal field of view in degrees (default 60)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_flag("--two-sided", o->two_sided,
                 "Draw faces seen from behind too (default: culled, which opens rooms up)");
   cmd->callback([&state, o] { state.action = [&state, o] { run_render(state, *o); }; });

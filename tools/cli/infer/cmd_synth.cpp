@@ -55,11 +55,11 @@ void add_synth_command(CLI::App& app, AppState& state) {
       "synth", "Generate a synthetic indoor scene and write it as a dataset folder");
   cmd->add_option("--seed", o->seed, "Scene seed (default: config synth.seed, 0)");
   cmd->add_option("--frames", o->frames, "Number of frames (default: config synth.frames, 100)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--preview-frames", o->preview_frames,
                   "Frames in DIR/preview.png (0 = no preview)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(kNonNegative)
       ->capture_default_str();
   cmd->callback([&state, o, cmd] {
     const bool seed_set = cmd->count("--seed") > 0;

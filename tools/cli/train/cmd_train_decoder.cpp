@@ -100,7 +100,7 @@ void add_train_decoder_command(CLI::App& app, AppState& state) {
   cmd->add_option("--out", o->out, "Weights file (default: weights/<feature>_decoder.pt; sidecar: same name with .json)");
   cmd->add_option("--epochs", o->epochs,
                   "Epochs (default: config train_decoder.epochs; vl: train_vl_decoder.epochs_per_chunk)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   cmd->add_flag("--resume", o->resume, "Continue from the checkpoint OUT.ckpt");
   cmd->callback([&state, o] { state.action = [&state, o] { run_train_decoder(state, *o); }; });
 }

@@ -119,7 +119,7 @@ void add_train_encoder_command(CLI::App& app, AppState& state) {
   cmd->add_option("--decoder", o->decoder, "Frozen decoder (default: weights/<feature>_decoder.pt)");
   cmd->add_option("--epochs", o->epochs,
                   "Epochs (sdf: per level, config train_encoder.epochs_per_level; vl: train_vl_encoder.epochs)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   cmd->add_flag("--resume", o->resume, "Continue from OUT_DIR/<feature>_encoder.ckpt");
   cmd->callback([&state, o] { state.action = [&state, o] { run_train_encoder(state, *o); }; });
 }
