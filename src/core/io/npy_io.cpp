@@ -86,7 +86,7 @@ torch::Tensor read_npy(const std::string& path) {
   }
   auto t = torch::empty(shape, torch::dtype(code->type));
   if (!host_is_little_endian()) throw Error(where + ": big-endian hosts are not supported");
-  std::memcpy(t.data_ptr(), bytes.data() + start, static_cast<size_t>(data_bytes));
+  if (t.numel() > 0) std::memcpy(t.data_ptr(), bytes.data() + start, static_cast<size_t>(data_bytes));
   return t;
 }
 

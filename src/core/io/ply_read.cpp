@@ -148,6 +148,16 @@ class BodyReader {
 
   double value(Type t) { return format_ == PlyFormat::kAscii ? ascii() : binary(t); }
 
+  // A list count or vertex index: the value must be a whole number that an
+  // int64 holds exactly (an ASCII "2e20", or a float-typed index, is an error).
+  int64_t integer(Type t) {
+    const double v = value(t);
+    if (!(std::abs(v) <= 9007199254740992.0) || v != std::floor(v)) {  // 2^53; also NaN
+      throw Error("PLY file '" + path_ + "': " + std::to_string(v) + " is not a valid count or index");
+    }
+    return static_cast<int64_t>(v);
+  }
+
   void skip(Type t, int64_t n) {
     if (n < 0) throw Error("PLY file '" + path_ + "': negative list length");
     if (format_ != PlyFormat::kAscii) {
@@ -266,7 +276,7 @@ TriangleMesh read_ply(const std::string& path) {
         for (size_t j = 0; j < e.props.size(); ++j) {
           const Property& p = e.props[j];
           if (p.is_list) {
-            in.skip(p.type, static_cast<int64_t>(in.value(p.count_type)));
+            in.skip(p.type, in.integer(p.count_type));
             continue;
           }
           const double v = in.value(p.type);
@@ -290,7 +300,7 @@ TriangleMesh read_ply(const std::string& path) {
             in.skip(p.type, 1);
             continue;
           }
-          const auto n = static_cast<int64_t>(in.value(p.count_type));
+          const auto n = in.integer(p.count_type);
           if (!indices) {
             in.skip(p.type, n);
             continue;
@@ -300,7 +310,7 @@ TriangleMesh read_ply(const std::string& path) {
           }
           int64_t first = 0, prev = 0;
           for (int64_t k = 0; k < n; ++k) {
-            const auto idx = static_cast<int64_t>(in.value(p.type));
+            const auto idx = in.integer(p.type);
             if (idx < 0) {
               throw fail("face " + std::to_string(i) + " uses vertex " + std::to_string(idx));
             }
@@ -314,7 +324,7 @@ TriangleMesh read_ply(const std::string& path) {
     } else {
       for (int64_t i = 0; i < e.count; ++i) {
         for (const Property& p : e.props) {
-          in.skip(p.type, p.is_list ? static_cast<int64_t>(in.value(p.count_type)) : 1);
+          in.skip(p.type, p.is_list ? in.integer(p.count_type) : 1);
         }
       }
     }
