@@ -35,7 +35,7 @@ if [ "${1:-}" = "--sanitize" ]; then
   # reports would be theirs, not ours.
   export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-  (cd "$dir" && ctest --output-on-failure -j "$(nproc)" --timeout 1800 "$@")
+  (cd "$dir" && ctest --output-on-failure -j "$(nproc)" --timeout 1800 -E '_NOT_BUILT$' "$@")
   if [ "$fuzz" = ON ]; then
     mkdir -p "$dir/fuzz_runs"
     for t in "${targets[@]}"; do

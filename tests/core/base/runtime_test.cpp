@@ -10,8 +10,17 @@
 namespace higs {
 namespace {
 
+// AddressSanitizer replaces malloc, so glibc's mallopt tuning does not apply.
+#if defined(__SANITIZE_ADDRESS__)
+#define HIGS_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HIGS_ASAN 1
+#endif
+#endif
+
 TEST(Runtime, ConfiguresTheAllocatorAndThreads) {
-#if defined(__GLIBC__)
+#if defined(__GLIBC__) && !defined(HIGS_ASAN)
   EXPECT_TRUE(configure_allocator());
   EXPECT_TRUE(configure_allocator());  // idempotent
 #endif
