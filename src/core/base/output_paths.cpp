@@ -101,6 +101,12 @@ void require_writable_file(const std::string& flag, const std::string& path) {
   fs::remove(probe, ec);
 }
 
+void require_output_file(const std::string& flag, const std::string& path,
+                         const std::vector<std::pair<std::string, std::string>>& inputs) {
+  require_output_not_input(flag, path, inputs);
+  require_writable_file(flag, path);
+}
+
 void remove_stale_temporaries(const std::string& path) {
   const fs::path p(path);
   const std::string name = p.filename().string();

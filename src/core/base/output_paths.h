@@ -21,6 +21,10 @@ void require_output_not_input(const std::string& out_flag, const std::string& ou
 // parent folder, writes and removes a probe file. Refuses an existing folder.
 void require_writable_file(const std::string& flag, const std::string& path);
 
+// Both checks, for an output file a command is about to compute.
+void require_output_file(const std::string& flag, const std::string& path,
+                         const std::vector<std::pair<std::string, std::string>>& inputs);
+
 // Removes temporaries of our own next to `path` that crashed runs left:
 // "<name>.tmp-<pid>-*" files and ".<name>.partial-<pid>" / ".<name>.old-<pid>"
 // folders whose process is gone, and older "<name>.tmp<digits>" files that

@@ -7,6 +7,7 @@
 #include "core/base/clock.h"
 #include "core/base/error.h"
 #include "core/base/file_util.h"
+#include "core/base/fnv_hash.h"
 #include "core/base/version.h"
 #include "core/io/zip_check.h"
 
@@ -46,12 +47,12 @@ Eigen::Matrix4d pose_from_json(const Json& a, const std::string& where) {
   return T;
 }
 
-void fnv1a(uint64_t& h, const void* data, size_t n) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (size_t i = 0; i < n; ++i) {
-    h ^= p[i];
-    h *= 1099511628211ull;
-  }
+// Adds a tensor's dtype, shape and bytes to h.
+void hash_tensor(uint64_t& h, const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().to(torch::kCPU).contiguous();
+  const std::string meta = std::string(c10::toString(c.scalar_type())) + c10::str(c.sizes());
+  fnv1a64_update(h, meta.data(), meta.size());
+  fnv1a64_update(h, c.data_ptr(), c.numel() * c.element_size());
 }
 
 // ": <what>" of an exception, or nothing when it has no message.
@@ -63,14 +64,9 @@ std::string detail(const std::exception& e) {
 // Content hash of one tensor (dtype, shape and bytes): the per-tensor
 // checksum recorded in the metadata (format version 2).
 std::string tensor_checksum(const torch::Tensor& t) {
-  uint64_t h = 1469598103934665603ull;
-  const torch::Tensor c = t.detach().to(torch::kCPU).contiguous();
-  const std::string meta = std::string(c10::toString(c.scalar_type())) + c10::str(c.sizes());
-  fnv1a(h, meta.data(), meta.size());
-  fnv1a(h, c.data_ptr(), c.numel() * c.element_size());
-  char buf[17];
-  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
-  return std::string("fnv1a64:") + buf;
+  uint64_t h = kFnv1a64Seed;
+  hash_tensor(h, t);
+  return fnv1a64_text(h);
 }
 
 HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& meta,
@@ -198,10 +194,11 @@ HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& me
             archive.read(tensor_key(s, name, l, "index"), index, true);
             verify(tensor_key(s, name, l, "index"), index);
           }
-          if (features.is_floating_point() && !torch::isfinite(features).all().item<bool>()) {
+          const int64_t non_finite =
+              features.is_floating_point() ? features.numel() - torch::isfinite(features).sum().item<int64_t>() : 0;
+          if (non_finite > 0) {
             throw Error(sub_where + " grid '" + name + "' level " + std::to_string(l) + " holds " +
-                        std::to_string(features.numel() - torch::isfinite(features).sum().item<int64_t>()) +
-                        " non-finite feature values");
+                        std::to_string(non_finite) + " non-finite feature values");
           }
           grid->set_level(l, features, index);
         } catch (const c10::Error& e) {
@@ -219,19 +216,14 @@ HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& me
 }  // namespace
 
 std::string module_content_hash(const torch::nn::Module& module) {
-  uint64_t h = 1469598103934665603ull;
+  uint64_t h = kFnv1a64Seed;
   auto add = [&h](const std::string& name, const torch::Tensor& t) {
-    fnv1a(h, name.data(), name.size());
-    const torch::Tensor c = t.detach().to(torch::kCPU).contiguous();
-    const std::string meta = std::string(c10::toString(c.scalar_type())) + c10::str(c.sizes());
-    fnv1a(h, meta.data(), meta.size());
-    fnv1a(h, c.data_ptr(), c.numel() * c.element_size());
+    fnv1a64_update(h, name.data(), name.size());
+    hash_tensor(h, t);
   };
   for (const auto& p : module.named_parameters(/*recurse=*/true)) add(p.key(), p.value());
   for (const auto& b : module.named_buffers(/*recurse=*/true)) add(b.key(), b.value());
-  char buf[17];
-  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
-  return std::string("fnv1a64:") + buf;
+  return fnv1a64_text(h);
 }
 
 void check_decoder_hash(const HigsMap& map, const std::string& name,

@@ -1,12 +1,12 @@
 #include "cli/common/sidecar.h"
 
 #include <ctime>
-#include <cstdio>
 #include <filesystem>
 
 #include "core/base/clock.h"
 #include "core/base/error.h"
 #include "core/base/file_util.h"
+#include "core/base/fnv_hash.h"
 #include "core/base/version.h"
 
 namespace higs::cli {
@@ -39,14 +39,9 @@ Json sidecar_header(const std::string& name, const std::string& weights_path) {
 
 std::string weights_file_hash(const std::string& weights_path) {
   const std::string bytes = read_file(weights_path);
-  uint64_t h = 1469598103934665603ull;  // FNV-1a 64
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
-  return std::string("fnv1a64:") + buf;
+  uint64_t h = kFnv1a64Seed;
+  fnv1a64_update(h, bytes.data(), bytes.size());
+  return fnv1a64_text(h);
 }
 
 std::string write_sidecar(const std::string& weights_path, const Json& sidecar) {

@@ -78,11 +78,9 @@ void print_result(const SubmapAlignmentResult& r) {
 void run_align(const AppState& state, const AlignOptions& o) {
   const SubmapAlignmentConfig config = align_config(state, o);
   namespace fs = std::filesystem;
-  require_output_not_input("--out", o.out, {{"--map", o.input.map}, {"--decoder", o.input.decoder}});
-  require_writable_file("--out", o.out);
+  require_output_file("--out", o.out, {{"--map", o.input.map}, {"--decoder", o.input.decoder}});
   if (!o.report.empty()) {
-    require_output_not_input("--report", o.report, {{"--map", o.input.map}, {"--out", o.out}});
-    require_writable_file("--report", o.report);
+    require_output_file("--report", o.report, {{"--map", o.input.map}, {"--out", o.out}});
   }
   const SdfMap map = o.input.load();
   const SubmapAlignmentResult r = align_submaps(map, config);

@@ -28,8 +28,7 @@ void run_eval(const AppState& state, const EvalOptions& o, bool threshold_set) {
   if (threshold_set) config.threshold_m = o.threshold_m;  // flags win over the config file
   config.validate("eval");
 
-  require_output_not_input("--out", o.out, {{"--mesh", o.mesh}, {"--gt", o.gt}, {"--observed", o.observed}});
-  require_writable_file("--out", o.out);
+  require_output_file("--out", o.out, {{"--mesh", o.mesh}, {"--gt", o.gt}, {"--observed", o.observed}});
   const TriangleMesh pred = read_ply(o.mesh);
   require_finite_vertices(pred, "--mesh '" + o.mesh + "'");
   const TriangleMesh gt = read_ply(o.gt);

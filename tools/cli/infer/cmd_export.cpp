@@ -24,9 +24,8 @@ struct ExportOptions {
 
 void run_export(const AppState& state, const ExportOptions& o) {
   resolve_config(state.opts, {});  // no settings of its own; rejects stray --set sections
-  require_output_not_input("--out", o.out, {{"--map", o.input.map}, {"--decoder", o.input.decoder},
-                                           {"--vl-decoder", o.vl_decoder}});
-  require_writable_file("--out", o.out);
+  require_output_file("--out", o.out, {{"--map", o.input.map}, {"--decoder", o.input.decoder},
+                                      {"--vl-decoder", o.vl_decoder}});
   Json record;
   if (!o.input.map.empty()) {
     const SdfMap map = o.input.load();

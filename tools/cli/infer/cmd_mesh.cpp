@@ -33,9 +33,8 @@ void run_mesh(const AppState& state, const MeshOptions& o, bool voxel_set) {
   if (voxel_set) config.voxel_size_m = o.voxel_m;  // flags win over the config file
   config.validate("mesh");
 
-  require_output_not_input("--out", o.out, {{"--map", o.input.map}, {"--decoder", o.input.decoder},
-                                           {"--vl-decoder", o.vl_decoder}});
-  require_writable_file("--out", o.out);
+  require_output_file("--out", o.out, {{"--map", o.input.map}, {"--decoder", o.input.decoder},
+                                      {"--vl-decoder", o.vl_decoder}});
   const SdfMap map = o.input.load();
   VlField vl{nullptr};
   if (o.color == "vl-pca") {  // check the VL field before the (long) meshing

@@ -24,9 +24,8 @@ struct QueryOptions {
 
 void run_query(const AppState& state, const QueryOptions& o) {
   resolve_config(state.opts, {});  // no settings of its own; rejects stray --set sections
-  require_output_not_input("--out", o.out, {{"--points", o.points}, {"--map", o.input.map},
-                                           {"--decoder", o.input.decoder}});
-  require_writable_file("--out", o.out);
+  require_output_file("--out", o.out, {{"--points", o.points}, {"--map", o.input.map},
+                                      {"--decoder", o.input.decoder}});
   SdfMap map = o.input.load();
   // The world field (Submap Fusion over every submap; one submap = its field).
   FusedSdfField field = map.fused();

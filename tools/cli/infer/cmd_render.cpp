@@ -40,9 +40,8 @@ void run_render(const AppState& state, const RenderOptions& o) {
   config.validate("render");
 
   if (o.mesh.empty() == o.map_input.map.empty()) throw Error("render: give exactly one of --mesh and --map");
-  require_output_not_input("--out", o.out, {{"--mesh", o.mesh}, {"--map", o.map_input.map},
-                                           {"--decoder", o.map_input.decoder}});
-  require_writable_file("--out", o.out);
+  require_output_file("--out", o.out, {{"--mesh", o.mesh}, {"--map", o.map_input.map},
+                                      {"--decoder", o.map_input.decoder}});
   TriangleMesh mesh;
   if (!o.mesh.empty()) {
     mesh = read_ply(o.mesh);
