@@ -8,7 +8,11 @@ higs_add_library(higs_models
     encoders/sdf_encoder.cpp encoders/fpt_block.cpp encoders/vl_encoder.cpp
     fields/fused_sdf_field.cpp fields/sdf_field.cpp fields/sdf_map_io.cpp fields/sdf_map_mesh.cpp
     fields/vl_field.cpp
-    grounding/free_grounding.cpp
+    grounding/free_grounding.cpp grounding/box_ops.cpp grounding/grounding_loss.cpp
+    grounding/grounding_config.cpp grounding/text_encoder.cpp grounding/grounding_encoder.cpp
+    grounding/grounding_decoder.cpp grounding/grounding_scene.cpp grounding/grounding_net.cpp
     baselines/isdf_mlp.cpp
-    export/torchscript_export.cpp)
+    export/torchscript_export.cpp
+  PLAIN
+    grounding/hungarian.cpp grounding/text_tokenizer.cpp)
 target_link_libraries(higs_models PUBLIC higs_core)

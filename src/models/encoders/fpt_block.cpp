@@ -79,13 +79,17 @@ FptBlockConfig FptBlockConfig::from_json(const Json& j, const std::string& path)
   r.get("channels", c.channels);
   r.get("heads", c.heads);
   r.get("radius", c.radius);
+  r.get("sdf_guided", c.sdf_guided);
   r.finish();
   c.validate(path);
   return c;
 }
 
 Json FptBlockConfig::to_json() const {
-  return {{"channels", channels}, {"heads", heads}, {"radius", radius}};
+  Json j = {{"channels", channels}, {"heads", heads}, {"radius", radius}};
+  // Written only when set, so the files of plain blocks keep their config.
+  if (sdf_guided) j["sdf_guided"] = true;
+  return j;
 }
 
 void FptBlockConfig::validate(const std::string& path) const {
@@ -97,13 +101,17 @@ void FptBlockConfig::validate(const std::string& path) const {
                  "must be in [0, " + std::to_string(kFptMaxRadius) + "]", radius);
 }
 
-LightweightSelfAttentionImpl::LightweightSelfAttentionImpl(int channels, int heads, int radius)
+LightweightSelfAttentionImpl::LightweightSelfAttentionImpl(int channels, int heads, int radius, bool sdf_guided)
     : channels_(channels),
       heads_(heads),
       kernel_volume_((2 * radius + 1) * (2 * radius + 1) * (2 * radius + 1)) {
   // delta_abs: FPT's intra_pos_mlp (3 -> C -> C here, ReLU between).
   pos_hidden_ = register_module("pos_hidden", torch::nn::Linear(3, channels));
   pos_out_ = register_module("pos_out", torch::nn::Linear(channels, channels));
+  if (sdf_guided) {
+    sdf_hidden_ = register_module("sdf_hidden", torch::nn::Linear(3, channels));
+    sdf_out_ = register_module("sdf_out", torch::nn::Linear(channels, channels));
+  }
   query_ = register_module("query", torch::nn::Linear(channels, channels));
   value_ = register_module("value", torch::nn::Linear(channels, channels));
   out_ = register_module("out", torch::nn::Linear(channels, channels));
@@ -113,11 +121,14 @@ LightweightSelfAttentionImpl::LightweightSelfAttentionImpl(int channels, int hea
 
 torch::Tensor LightweightSelfAttentionImpl::forward(const torch::Tensor& features,
                                                     const torch::Tensor& centroid_offset,
-                                                    const torch::Tensor& neighbours) {
+                                                    const torch::Tensor& neighbours,
+                                                    const torch::Tensor& surface_offset) {
   namespace F = torch::nn::functional;
   const int64_t n = features.size(0), h = heads_, c = channels_ / heads_;
-  // Centroid-aware voxel feature g_i (FPT Eq. 6; HIGS Eq. fpt_original_feature).
-  const torch::Tensor g = features + pos_out_->forward(torch::relu(pos_hidden_->forward(centroid_offset)));
+  // Centroid-aware voxel feature g_i (FPT Eq. 6; HIGS Eq. fpt_original_feature),
+  // plus delta_sdf when SDF-guided (HIGS Eq. fpt_new_feature).
+  torch::Tensor g = features + pos_out_->forward(torch::relu(pos_hidden_->forward(centroid_offset)));
+  if (sdf_out_) g = g + sdf_out_->forward(torch::relu(sdf_hidden_->forward(surface_offset)));
   const auto unit = F::NormalizeFuncOptions().p(2).dim(-1);
   const torch::Tensor q = F::normalize(query_->forward(g).view({n, h, c}), unit);
   const torch::Tensor v = value_->forward(g).view({n, h, c});
@@ -138,23 +149,29 @@ torch::Tensor LightweightSelfAttentionImpl::forward(const torch::Tensor& feature
 FptBlockImpl::FptBlockImpl(FptBlockConfig config) : config_(std::move(config)) {
   config_.validate("fpt_block");
   const int c = config_.channels;
-  attn1_ = register_module("attn1", LightweightSelfAttention(c, config_.heads, config_.radius));
+  attn1_ = register_module("attn1", LightweightSelfAttention(c, config_.heads, config_.radius, config_.sdf_guided));
   norm1_ = register_module("norm1", torch::nn::BatchNorm1d(c));
-  attn2_ = register_module("attn2", LightweightSelfAttention(c, config_.heads, config_.radius));
+  attn2_ = register_module("attn2", LightweightSelfAttention(c, config_.heads, config_.radius, config_.sdf_guided));
   norm2_ = register_module("norm2", torch::nn::BatchNorm1d(c));
 }
 
 torch::Tensor FptBlockImpl::forward(const torch::Tensor& features, const torch::Tensor& centroid_offset,
-                                    const torch::Tensor& neighbours) {
+                                    const torch::Tensor& neighbours, const torch::Tensor& surface_offset) {
   const int64_t side = 2 * config_.radius + 1;
   check_tensor(features, "FptBlock: features", {-1, config_.channels}, norm1_->weight.scalar_type());
   const int64_t n = features.size(0);
   check_tensor(centroid_offset, "FptBlock: centroid_offset", {n, 3}, features.scalar_type());
   check_tensor(neighbours, "FptBlock: neighbours", {n, side * side * side}, torch::kInt64);
+  if (config_.sdf_guided) {
+    check_tensor(surface_offset, "FptBlock: surface_offset", {n, 3}, features.scalar_type());
+  } else {
+    TORCH_CHECK(!surface_offset.defined(), "FptBlock: surface_offset given to a block without sdf_guided");
+  }
   if (n == 0) return torch::zeros_like(features);
   // FPT ResidualBlockWithPointsBase: both layers see the same centroid offsets.
-  torch::Tensor x = torch::relu(norm1_->forward(attn1_->forward(features, centroid_offset, neighbours)));
-  x = norm2_->forward(attn2_->forward(x, centroid_offset, neighbours));
+  torch::Tensor x =
+      torch::relu(norm1_->forward(attn1_->forward(features, centroid_offset, neighbours, surface_offset)));
+  x = norm2_->forward(attn2_->forward(x, centroid_offset, neighbours, surface_offset));
   return torch::relu(x + features);
 }
 

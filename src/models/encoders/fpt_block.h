@@ -14,6 +14,11 @@
 // scalar_attention) the cosine weights are used as they are: no softmax and
 // no division by their sum (the code comment there says "softmax
 // normalization", but the kernels only take normalised dot products and sum).
+// SDF-guided variant (HIGS Sec. 3.3.1, Eq. fpt_new_feature): with
+// sdf_guided, each layer adds MLP_2(t_i) to g_i, t_i the estimate of the
+// vector from the vertex to its surface projection that the caller computes
+// from the vertex's SDF features (t_i = MLP_1(d_i), one MLP_1 per network),
+// so g_i = f_i + delta_abs(c_i - v_i) + delta_sdf(d_i).
 // The block is FPT's ResidualBlockWithPointsBase:
 //   out = ReLU(f + BN(LSA_2(ReLU(BN(LSA_1(f))))))
 // BatchNorm couples the vertices of a batch in training mode (and needs more
@@ -46,6 +51,7 @@ struct FptBlockConfig {
   int channels = 256;  // C, input = output width (App. B.2: 256)
   int heads = 8;       // FPT default; C must be a multiple
   int radius = 1;      // neighbourhood (2r+1)^3 (FPT kernel_size 3)
+  bool sdf_guided = false;  // adds MLP_2(t_i) to g_i (HIGS Eq. fpt_new_feature)
 
   static FptBlockConfig from_json(const Json& j, const std::string& path);
   Json to_json() const;
@@ -56,16 +62,18 @@ struct FptBlockConfig {
 // relative-position table, as its "Legacy" variant). Part of FptBlock.
 class LightweightSelfAttentionImpl : public torch::nn::Module {
  public:
-  LightweightSelfAttentionImpl(int channels, int heads, int radius);
+  LightweightSelfAttentionImpl(int channels, int heads, int radius, bool sdf_guided = false);
 
   // features: [N,C]; centroid_offset: [N,3] same dtype; neighbours: [N,K]
-  // int64 (hash_neighbours). Shapes are checked by FptBlock. -> [N,C]
+  // int64 (hash_neighbours); surface_offset: [N,3] t_i when sdf_guided, else
+  // undefined. Shapes are checked by FptBlock. -> [N,C]
   torch::Tensor forward(const torch::Tensor& features, const torch::Tensor& centroid_offset,
-                        const torch::Tensor& neighbours);
+                        const torch::Tensor& neighbours, const torch::Tensor& surface_offset = {});
 
  private:
   int channels_, heads_, kernel_volume_;
   torch::nn::Linear pos_hidden_{nullptr}, pos_out_{nullptr};  // delta_abs: 3 -> C -> C
+  torch::nn::Linear sdf_hidden_{nullptr}, sdf_out_{nullptr};  // MLP_2: 3 -> C -> C (sdf_guided)
   torch::nn::Linear query_{nullptr}, value_{nullptr}, out_{nullptr};
   torch::Tensor rel_pos_;  // P [K, C], row k = neighbour offset k
 };
@@ -81,9 +89,11 @@ class FptBlockImpl : public torch::nn::Module {
   //                  position) / voxel size, in [-1,1]; 0 where unknown
   // neighbours:      [N,(2r+1)^3] int64 from hash_neighbours (rows in [-1,N),
   //                  trusted, not range-checked)
+  // surface_offset:  [N,3] same dtype, t_i = MLP_1(d_i), required with
+  //                  sdf_guided and refused without
   // returns:         [N,C]; N = 0 gives [0,C]. Permutation-equivariant over rows.
   torch::Tensor forward(const torch::Tensor& features, const torch::Tensor& centroid_offset,
-                        const torch::Tensor& neighbours);
+                        const torch::Tensor& neighbours, const torch::Tensor& surface_offset = {});
 
   const FptBlockConfig& config() const { return config_; }
 

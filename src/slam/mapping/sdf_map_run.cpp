@@ -62,7 +62,7 @@ std::map<int, std::string> instance_category_names(const Dataset& ds) {
 
 SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const SdfMapRunConfig& c,
                                 std::vector<SdfEncoder> encoders, VlDecoder vl_decoder,
-                                std::vector<VlEncoder> vl_encoders) {
+                                std::vector<VlEncoder> vl_encoders, bool mesh_and_evaluate) {
   c.validate("map");
   const auto t_start = Clock::now();
   SdfMapRunResult out;
@@ -126,15 +126,17 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
     out.map.vl_decoder_hash = module_content_hash(*out.mapping.vl_decoder);
   }
 
-  t0 = Clock::now();
-  MarchingCubesConfig mesh_config;
-  mesh_config.voxel_size_m = c.mesh_voxel_m;
-  out.mesh = extract_sdf_map_mesh(out.map, mesh_config);
-  breakdown["meshing"] = seconds_since(t0);
+  if (mesh_and_evaluate) {
+    t0 = Clock::now();
+    MarchingCubesConfig mesh_config;
+    mesh_config.voxel_size_m = c.mesh_voxel_m;
+    out.mesh = extract_sdf_map_mesh(out.map, mesh_config);
+    breakdown["meshing"] = seconds_since(t0);
+  }
 
   Json& m = out.metrics;
   const auto* gt = ds.ground_truth();
-  if (gt && gt->mesh && gt->mesh->num_vertices() > 0) {
+  if (mesh_and_evaluate && gt && gt->mesh && gt->mesh->num_vertices() > 0) {
     t0 = Clock::now();
     const auto observed = bank.surface_points(c.eval_observed_points, c.mapping.seed + 1);
     const ReconstructionMetrics r = evaluate_mesh_observed(out.mesh, *gt->mesh, c.metrics, observed);

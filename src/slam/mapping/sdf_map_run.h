@@ -55,12 +55,14 @@ struct SdfMapRunResult {
 // or "on") needs vl_decoder; the map then holds grid "vl" and the metrics
 // "vl": the mean cosine similarity of the decoded field at held-out lifted
 // points, overall and per category. vl_encoders: one per VL level, used
-// when mapping.initialisation = "full".
+// when mapping.initialisation = "full". Without mesh_and_evaluate the map
+// alone is made (no mesh, no mesh metrics; e.g. to cache training maps).
 SdfMapRunResult run_sdf_mapping(const Dataset& dataset, SdfDecoder decoder,
                                 const SdfMapRunConfig& config,
                                 std::vector<SdfEncoder> encoders = {},
                                 VlDecoder vl_decoder = VlDecoder(nullptr),
-                                std::vector<VlEncoder> vl_encoders = {});
+                                std::vector<VlEncoder> vl_encoders = {},
+                                bool mesh_and_evaluate = true);
 
 // Category names of dataset instance ids for the per-category VL metrics:
 // the ground-truth objects' categories, and the synthetic world's background

@@ -1,0 +1,97 @@
+#include "models/grounding/grounding_net.h"
+
+#include <torch/serialize.h>
+
+#include <algorithm>
+
+#include "core/base/error.h"
+#include "core/base/tensor_check.h"
+#include "models/io/module_file.h"
+
+namespace higs {
+
+GroundingNetImpl::GroundingNetImpl(GroundingNetConfig config, const torch::Tensor& word_vectors)
+    : config_(std::move(config)) {
+  config_.validate("grounding");
+  encoder_ = register_module("encoder", GroundingEncoder(config_));
+  text_ = register_module("text", TextEncoder(config_, word_vectors));
+  decoder_ = register_module("decoder", GroundingDecoder(config_));
+}
+
+TokenBatch GroundingNetImpl::tokenize(const std::vector<std::string>& texts) const {
+  TORCH_CHECK(!texts.empty(), "GroundingNet::tokenize: no query");
+  std::vector<std::vector<int64_t>> ids;
+  TokenBatch out;
+  size_t longest = 1;
+  for (const auto& t : texts) {
+    ids.push_back(config_.vocabulary.encode_known(t, config_.max_tokens));
+    std::vector<std::string> words = config_.vocabulary.tokenize_words(t);
+    words.resize(ids.back().size());
+    out.words.push_back(words);
+    longest = std::max(longest, ids.back().size());
+  }
+  out.tokens = torch::full({int64_t(texts.size()), int64_t(longest)}, TextVocabulary::kPad, torch::kInt64);
+  for (size_t b = 0; b < ids.size(); ++b) {
+    out.tokens[int64_t(b)].slice(0, 0, int64_t(ids[b].size())).copy_(torch::tensor(ids[b], torch::kInt64));
+  }
+  out.padding = out.tokens.eq(TextVocabulary::kPad);
+  return out;
+}
+
+torch::Tensor GroundingNetImpl::encode_scene(const GroundingScene& scene) {
+  const int64_t g = scene.size();
+  TORCH_CHECK(g > 0, "GroundingNet: the scene has no vertex");
+  check_tensor(scene.vl, "GroundingNet: scene.vl", {g, config_.vl_dim}, torch::kFloat32);
+  if (config_.use_sdf) {
+    TORCH_CHECK(scene.sdf.defined(), "GroundingNet: this model uses SDF features, the scene has none");
+    check_tensor(scene.sdf, "GroundingNet: scene.sdf", {g, config_.sdf_dim}, torch::kFloat32);
+  }
+  return encoder_->forward(scene.vl, scene.centroid_offset, config_.use_sdf ? scene.sdf : torch::Tensor(),
+                           scene.neighbours);
+}
+
+std::vector<GroundingPrediction> GroundingNetImpl::decode(const GroundingScene& scene, const torch::Tensor& encoded,
+                                                          const TokenBatch& batch) {
+  const SceneFrame frame = scene.frame();
+  const torch::Tensor coords_norm = (scene.coords - frame.centre) / float(frame.scale);
+  const torch::Tensor text = text_->forward(batch.tokens);
+  return decoder_->forward(encoded, coords_norm, config_.use_sdf ? scene.sdf : torch::Tensor(), text, batch.padding,
+                           frame);
+}
+
+GroundingAnswer best_proposal(const GroundingPrediction& prediction, const TokenBatch& batch, int64_t b) {
+  torch::NoGradGuard no_grad;
+  TORCH_CHECK(b >= 0 && b < prediction.token_logits.size(0), "best_proposal: no query ", b);
+  std::vector<int64_t> positions = target_word_positions(batch.words[size_t(b)]);
+  if (positions.empty()) {
+    for (size_t i = 0; i < batch.words[size_t(b)].size(); ++i) positions.push_back(int64_t(i));
+  }
+  const torch::Tensor conf = torch::sigmoid(prediction.token_logits[b])
+                                 .index_select(1, torch::tensor(positions, torch::kInt64))
+                                 .mean(1);  // [M]
+  GroundingAnswer a;
+  a.proposal = conf.argmax().item<int64_t>();
+  a.confidence = conf[a.proposal].item<double>();
+  a.box = prediction.boxes[b][a.proposal].detach().clone();
+  a.vertex_probability = torch::sigmoid(prediction.mask_logits[b][a.proposal]).detach();
+  return a;
+}
+
+void save_grounding_net(const std::string& path, GroundingNet& net) {
+  save_module_file(path, *net, "grounding_net", net->config().to_json());
+}
+
+GroundingNet load_grounding_net(const std::string& path, torch::Device device) {
+  GroundingNet net{nullptr};
+  read_module_file(path, "grounding_net", "grounding model",
+                   [&](const Json& config, torch::serialize::InputArchive& archive) {
+                     const GroundingNetConfig c = GroundingNetConfig::from_json(config, path + ": config");
+                     net = GroundingNet(c, torch::zeros({c.vocabulary.size(), c.word_dim}));
+                     net->load(archive);
+                   });
+  net->to(device);
+  net->eval();
+  return net;
+}
+
+}  // namespace higs

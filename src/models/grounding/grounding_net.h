@@ -1,0 +1,73 @@
+// The SDF-guided grounding network (Sec. 3.3.1, App. B.3 of the paper): the
+// scene encoder (grounding_encoder.h) over a GroundingScene, the text
+// encoder (text_encoder.h) over the query's tokens and the Locate-3D-style
+// decoder (grounding_decoder.h) that predicts, per layer and proposal, the
+// token alignment, a box and a vertex mask. Inference picks the proposal
+// whose token confidence at the target's words is highest.
+#pragma once
+#include <torch/nn/module.h>
+#include <torch/nn/pimpl.h>
+
+#include <string>
+#include <vector>
+
+#include "models/grounding/grounding_decoder.h"
+#include "models/grounding/grounding_encoder.h"
+#include "models/grounding/grounding_scene.h"
+#include "models/grounding/text_encoder.h"
+
+namespace higs {
+
+// Tokens of a batch of queries, padded to the longest.
+struct TokenBatch {
+  torch::Tensor tokens;   // [B,L] int64, TextVocabulary::kPad after each query's end
+  torch::Tensor padding;  // [B,L] bool, true at padding
+  std::vector<std::vector<std::string>> words;  // the words behind the tokens (truncated as they are)
+};
+
+struct GroundingAnswer {
+  torch::Tensor box;     // [6] xyzxyz metres, world
+  double confidence = 0;  // mean token confidence of the proposal at the target's words
+  int64_t proposal = -1;
+  torch::Tensor vertex_probability;  // [G] sigmoid of the proposal's mask logits
+};
+
+class GroundingNetImpl : public torch::nn::Module {
+ public:
+  // word_vectors: [vocabulary size, word_dim] float32 (synthetic_word_vectors).
+  GroundingNetImpl(GroundingNetConfig config, const torch::Tensor& word_vectors);
+
+  // Tokenises (TextVocabulary::encode_known: a query none of whose words is
+  // known is an error) and pads to the longest query (at most max_tokens).
+  TokenBatch tokenize(const std::vector<std::string>& texts) const;
+
+  // Scene features once per scene ([G, encoder_channels]); the decoder reuses them per batch.
+  torch::Tensor encode_scene(const GroundingScene& scene);
+  std::vector<GroundingPrediction> decode(const GroundingScene& scene, const torch::Tensor& encoded,
+                                          const TokenBatch& batch);
+  std::vector<GroundingPrediction> forward(const GroundingScene& scene, const TokenBatch& batch) {
+    return decode(scene, encode_scene(scene), batch);
+  }
+
+  const GroundingNetConfig& config() const { return config_; }
+
+ private:
+  GroundingNetConfig config_;
+  GroundingEncoder encoder_{nullptr};
+  TextEncoder text_{nullptr};
+  GroundingDecoder decoder_{nullptr};
+};
+
+TORCH_MODULE(GroundingNet);
+
+// The answer for query b of the last layer's prediction: the proposal with
+// the highest mean sigmoid token confidence at target_word_positions(words)
+// (at every word when the rule finds none).
+GroundingAnswer best_proposal(const GroundingPrediction& prediction, const TokenBatch& batch, int64_t b);
+
+// Weight files (models/io/module_file.h, kind "grounding_net"): parameters,
+// buffers (the frozen word vectors) and the config with its vocabulary.
+void save_grounding_net(const std::string& path, GroundingNet& net);
+GroundingNet load_grounding_net(const std::string& path, torch::Device device = torch::kCPU);
+
+}  // namespace higs

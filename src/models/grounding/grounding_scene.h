@@ -1,0 +1,53 @@
+// The input of the grounding network (Sec. 3.3.1: "we use the fine-level
+// grid as the input"): one row per allocated vertex of the fine VL level
+// with its VL features f_i (both levels queried at the vertex), its SDF
+// features d_i (the SDF grid queried there), its position c_i, its lattice
+// index v_i and its neighbours on the lattice. Built from a map, or from a
+// raw lifted cloud voxelised at the same spacing (the "raw point cloud" row
+// of Table 2: one row per occupied voxel, c_i the mean point, f_i the mean
+// feature, no SDF features).
+#pragma once
+#include <torch/types.h>
+
+#include <Eigen/Core>
+
+#include "models/fields/sdf_map_io.h"
+#include "models/grounding/grounding_decoder.h"
+
+namespace higs {
+
+struct GroundingScene {
+  torch::Tensor vl;               // [G, D] float32
+  torch::Tensor sdf;              // [G, 8] float32; undefined for a raw cloud
+  torch::Tensor coords;           // [G,3] float32 world: vertex positions (map) or voxel means (cloud)
+  torch::Tensor centroid_offset;  // [G,3] float32: (c_i - v_i) / voxel (0 for map vertices)
+  torch::Tensor ijk;              // [G,3] int64 lattice index v_i (unique rows)
+  torch::Tensor neighbours;       // [G,27] int64 (hash_neighbours, radius 1)
+  double voxel_m = 0.1;
+  // Lattice frame: cell (i,j,k) holds the points x with
+  // floor((T_lattice_world x - cell_origin) / voxel) = (i,j,k).
+  Eigen::Matrix4d T_lattice_world = Eigen::Matrix4d::Identity();
+  Eigen::Vector3d cell_origin = Eigen::Vector3d::Zero();
+
+  int64_t size() const { return vl.defined() ? vl.size(0) : 0; }
+  // centre of the coordinates' bounding box and its largest half extent.
+  SceneFrame frame() const;
+  // Bytes of the network's input tensors (vl, sdf, coords).
+  int64_t input_bytes() const;
+};
+
+// The fine level of submap `submap`'s VL grid (the last level), with the
+// SDF grid's features at the same vertices. Throws higs::Error naming
+// `what` when the submap has no VL grid or its last level is empty.
+GroundingScene grounding_scene_from_map(const SdfMap& map, const std::string& what, size_t submap = 0);
+
+// points [N,3] float32 world, features [N,D] float32 -> one row per occupied
+// cell of voxel_m (lattice anchored at the origin), mean position, unit mean
+// feature, centroid offset from the cell centre in voxels.
+GroundingScene grounding_scene_from_cloud(const torch::Tensor& points, const torch::Tensor& features, double voxel_m);
+
+// [G] float32: 1 where a point of `points` ([P,3] float32 world) lies in the
+// vertex's cell, else 0.
+torch::Tensor vertex_mask_of_points(const GroundingScene& scene, const torch::Tensor& points);
+
+}  // namespace higs

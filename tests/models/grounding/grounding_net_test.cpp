@@ -1,0 +1,173 @@
+// The grounding network on a small random scene: output shapes for M, L_max
+// and G, permutation equivariance of the mask logits in the vertices, one
+// training step lowering the loss, both configurations (CPU and the paper's
+// sizes) running one step, and the weight file round trip.
+#include "models/grounding/grounding_net.h"
+
+#include <gtest/gtest.h>
+#include <torch/optim/adam.h>
+
+#include "core/base/error.h"
+#include "core/synth/semantics.h"
+#include "models/encoders/fpt_block.h"
+#include "support/test_util.h"
+
+namespace higs {
+namespace {
+
+// G vertices on a random subset of a 7 x 6 x 3 lattice at 0.1 m.
+GroundingScene random_scene(int64_t keep, int64_t vl_dim, uint64_t seed) {
+  torch::manual_seed(seed);
+  const torch::Tensor all = torch::stack(torch::meshgrid({torch::arange(7), torch::arange(6), torch::arange(3)}), -1)
+                                .reshape({-1, 3});
+  GroundingScene s;
+  s.ijk = all.index_select(0, torch::randperm(all.size(0)).slice(0, 0, keep)).contiguous();
+  s.voxel_m = 0.1;
+  s.cell_origin = Eigen::Vector3d::Constant(-0.05);
+  s.coords = s.ijk.to(torch::kFloat32) * 0.1f;
+  s.centroid_offset = torch::zeros({keep, 3});
+  s.vl = torch::randn({keep, vl_dim});
+  s.sdf = torch::randn({keep, 8}) * 0.1;
+  s.neighbours = hash_neighbours(s.ijk, 1);
+  return s;
+}
+
+GroundingNetConfig small_config() {
+  GroundingNetConfig c;
+  c.encoder_channels = 32;
+  c.encoder_blocks = 2;
+  c.encoder_heads = 4;
+  c.text_width = 32;
+  c.text_layers = 1;
+  c.text_heads = 4;
+  c.queries = 6;
+  c.decoder_width = 32;
+  c.decoder_layers = 2;
+  c.decoder_heads = 4;
+  c.align_dim = 16;
+  c.max_tokens = 8;
+  c.vocabulary = TextVocabulary::from_texts({"the red chair next to the table", "the biggest lamp"}, {});
+  return c;
+}
+
+GroundingNet make_net(const GroundingNetConfig& c) {
+  return GroundingNet(c, synthetic_word_vectors(c.vocabulary, synth::SemanticTable()));
+}
+
+GroundingTarget target_for(const GroundingScene& s, int64_t length, int64_t word) {
+  GroundingTarget t;
+  t.boxes = torch::tensor({{0.1f, 0.1f, 0.0f, 0.35f, 0.3f, 0.2f}});
+  t.token_mask = torch::zeros({1, length});
+  t.token_mask[0][word] = 1;
+  t.vertex_mask = (s.coords.slice(1, 0, 1).squeeze(1) < 0.3f).to(torch::kFloat32).unsqueeze(0);
+  return t;
+}
+
+TEST(GroundingNet, OutputShapes) {
+  const GroundingNetConfig c = small_config();
+  GroundingNet net = make_net(c);
+  const GroundingScene s = random_scene(50, c.vl_dim, 1);
+  const TokenBatch batch = net->tokenize({"the red chair next to the table", "the biggest lamp"});
+  EXPECT_EQ(batch.tokens.size(1), 7);  // the longest query
+  EXPECT_TRUE(batch.padding[1].slice(0, 3).all().item<bool>());
+  const auto layers = net->forward(s, batch);
+  ASSERT_EQ(int(layers.size()), c.decoder_layers);
+  for (const auto& p : layers) {
+    EXPECT_EQ(p.token_logits.sizes(), (std::vector<int64_t>{2, c.queries, 7}));
+    EXPECT_EQ(p.boxes.sizes(), (std::vector<int64_t>{2, c.queries, 6}));
+    EXPECT_EQ(p.mask_logits.sizes(), (std::vector<int64_t>{2, c.queries, 50}));
+    EXPECT_TRUE((p.boxes.slice(2, 3, 6) > p.boxes.slice(2, 0, 3)).all().item<bool>());
+  }
+  const GroundingAnswer a = best_proposal(layers.back(), batch, 0);
+  EXPECT_GE(a.proposal, 0);
+  EXPECT_LT(a.proposal, c.queries);
+  EXPECT_EQ(a.vertex_probability.size(0), 50);
+  EXPECT_THROW(net->tokenize({"zebra"}), Error);
+}
+
+TEST(GroundingNet, MaskLogitsArePermutationEquivariantInTheVertices) {
+  const GroundingNetConfig c = small_config();
+  GroundingNet net = make_net(c);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const GroundingScene s = random_scene(40, c.vl_dim, 2);
+  const torch::Tensor perm = torch::randperm(40);
+  GroundingScene p = s;
+  p.ijk = s.ijk.index_select(0, perm);
+  p.coords = s.coords.index_select(0, perm);
+  p.centroid_offset = s.centroid_offset.index_select(0, perm);
+  p.vl = s.vl.index_select(0, perm);
+  p.sdf = s.sdf.index_select(0, perm);
+  p.neighbours = hash_neighbours(p.ijk, 1);
+  const TokenBatch batch = net->tokenize({"the red chair"});
+  const auto a = net->forward(s, batch).back(), b = net->forward(p, batch).back();
+  EXPECT_TRUE(torch::allclose(a.mask_logits.index_select(2, perm), b.mask_logits, 1e-4, 1e-4));
+  EXPECT_TRUE(torch::allclose(a.boxes, b.boxes, 1e-4, 1e-4));
+  EXPECT_TRUE(torch::allclose(a.token_logits, b.token_logits, 1e-4, 1e-4));
+}
+
+TEST(GroundingNet, OneTrainingStepLowersTheLossOnAFixedBatch) {
+  const GroundingNetConfig c = small_config();
+  GroundingNet net = make_net(c);
+  const GroundingScene s = random_scene(60, c.vl_dim, 3);
+  const TokenBatch batch = net->tokenize({"the red chair next to the table", "the biggest lamp"});
+  const std::vector<GroundingTarget> targets{target_for(s, batch.tokens.size(1), 2),
+                                             target_for(s, batch.tokens.size(1), 2)};
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(1e-3));
+  const auto loss = [&] { return grounding_loss(net->forward(s, batch), targets, ~batch.padding, {}); };
+  const double before = loss().total.item<double>();
+  for (int step = 0; step < 5; ++step) {
+    adam.zero_grad();
+    loss().total.backward();
+    adam.step();
+  }
+  EXPECT_LT(loss().total.item<double>(), before);
+}
+
+TEST(GroundingNet, WithoutSdfAndFromARawCloud) {
+  GroundingNetConfig c = small_config();
+  c.use_sdf = false;
+  c.vl_dim = 768;
+  GroundingNet net = make_net(c);
+  torch::manual_seed(4);
+  const torch::Tensor pts = torch::rand({500, 3}) * 0.6;
+  const GroundingScene s = grounding_scene_from_cloud(pts, torch::randn({500, 768}), 0.1);
+  EXPECT_FALSE(s.sdf.defined());
+  EXPECT_LE(s.centroid_offset.abs().max().item<float>(), 0.5f + 1e-5f);
+  const auto layers = net->forward(s, net->tokenize({"the lamp"}));
+  EXPECT_EQ(layers.back().mask_logits.size(2), s.size());
+  // Every point lies in the cell of some row.
+  EXPECT_EQ(vertex_mask_of_points(s, pts).sum().item<float>(), float(s.size()));
+}
+
+TEST(GroundingNet, BothSizesRunOneStep) {
+  for (GroundingNetConfig c : {GroundingNetConfig::cpu(), GroundingNetConfig::paper()}) {
+    c.vocabulary = small_config().vocabulary;
+    GroundingNet net = make_net(c);
+    const GroundingScene s = random_scene(30, c.vl_dim, 5);
+    const TokenBatch batch = net->tokenize({"the red chair"});
+    torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(1e-4));
+    const auto l = grounding_loss(net->forward(s, batch), {target_for(s, batch.tokens.size(1), 1)}, ~batch.padding, {});
+    l.total.backward();
+    adam.step();
+    EXPECT_TRUE(std::isfinite(l.total.item<double>())) << c.decoder_width;
+    EXPECT_EQ(net->forward(s, batch).back().token_logits.size(1), c.queries);
+  }
+}
+
+TEST(GroundingNet, WeightFileRoundTrip) {
+  const GroundingNetConfig c = small_config();
+  GroundingNet net = make_net(c);
+  net->eval();
+  const std::string path = test::temp_dir("grounding_net") + "/g.pt";
+  save_grounding_net(path, net);
+  GroundingNet back = load_grounding_net(path);
+  EXPECT_EQ(back->config().vocabulary.words(), c.vocabulary.words());
+  torch::NoGradGuard no_grad;
+  const GroundingScene s = random_scene(30, c.vl_dim, 6);
+  const TokenBatch batch = net->tokenize({"the red chair"});
+  EXPECT_TRUE(torch::allclose(net->forward(s, batch).back().boxes, back->forward(s, batch).back().boxes));
+}
+
+}  // namespace
+}  // namespace higs
