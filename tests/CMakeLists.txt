@@ -66,12 +66,14 @@ higs_add_test_executable(test_slam higs_slam
 
 higs_add_test_executable(test_train higs_train
   SOURCES
-    train/decoder/decoder_training_test.cpp train/encoder/encoder_training_test.cpp)
+    train/decoder/decoder_training_test.cpp train/encoder/encoder_training_test.cpp
+    train/grounding/grounding_training_test.cpp)
 
 # End-to-end: runs the executables and checks what they write.
 higs_add_test_executable(test_integration higs_cli
   SOURCES
     integration/align_cli_test.cpp integration/configs_test.cpp integration/export_cli_test.cpp integration/map_cli_test.cpp
+    integration/grounding_cli_test.cpp
     integration/reliability_cli_test.cpp integration/render_cli_test.cpp integration/sdf_cli_test.cpp
     integration/slam_cli_test.cpp
     integration/synth_cli_test.cpp integration/vl_cli_test.cpp

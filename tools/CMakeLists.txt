@@ -9,7 +9,8 @@ higs_target_sources(higs_cli
     cli/infer/cmd_eval.cpp cli/infer/cmd_export.cpp cli/infer/cmd_localize.cpp cli/infer/cmd_map.cpp
     cli/infer/cmd_align.cpp cli/infer/cmd_ground.cpp cli/infer/cmd_mesh.cpp cli/infer/cmd_query.cpp cli/infer/cmd_render.cpp cli/infer/cmd_slam.cpp
     cli/infer/cmd_synth.cpp
-    cli/train/cmd_train_decoder.cpp cli/train/cmd_train_encoder.cpp cli/train/training_sidecar.cpp
+    cli/train/cmd_train_decoder.cpp cli/train/cmd_train_encoder.cpp cli/train/cmd_train_grounding.cpp
+    cli/train/training_sidecar.cpp
   PLAIN
     cli/common/commands.cpp cli/common/sidecar.cpp cli/infer/cmd_eval_traj.cpp)
 target_include_directories(higs_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -10,6 +10,7 @@
 #include "train/decoder/vl_decoder_training.h"
 #include "train/encoder/encoder_training.h"
 #include "train/encoder/vl_encoder_training.h"
+#include "train/grounding/grounding_training.h"
 
 namespace higs {
 namespace {
@@ -31,6 +32,9 @@ TEST(Configs, ShippedFilesLoadAndMatchTheDefaults) {
   EXPECT_EQ(vle.to_json(), VlEncoderTrainingConfig{}.to_json());
   const auto enc = EncoderTrainingConfig::from_json(section("train_encoder.json", "train_encoder"), "train_encoder");
   EXPECT_EQ(enc.to_json(), EncoderTrainingConfig{}.to_json());
+  const auto gr = GroundingTrainingConfig::from_json(section("train_grounding.json", "train_grounding"),
+                                                     "train_grounding");
+  EXPECT_EQ(gr.to_json(), GroundingTrainingConfig{}.to_json());
   const auto slam = SlamRunConfig::from_json(section("slam.json", "slam"), "slam");
   EXPECT_EQ(slam.to_json(), SlamRunConfig{}.to_json());
   const auto loc = LocalizeConfig::from_json(section("slam.json", "localize"), "localize");

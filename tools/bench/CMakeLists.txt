@@ -8,7 +8,7 @@ target_compile_definitions(higs_bench_util PRIVATE HIGS_SOURCE_DIR="${CMAKE_SOUR
 target_link_libraries(higs_bench_util PUBLIC higs_cli)
 higs_target_defaults(higs_bench_util)
 
-foreach(name bench_align bench_grounding_free bench_init bench_vl_init bench_mapping bench_mesh_metrics bench_query bench_slam bench_synth bench_tsdf)
+foreach(name bench_align bench_grounding bench_grounding_free bench_init bench_vl_init bench_mapping bench_mesh_metrics bench_query bench_slam bench_synth bench_tsdf)
   higs_add_executable(${name} SOURCES ${name}.cpp)
   target_link_libraries(${name} PRIVATE higs_bench_util)
 endforeach()

@@ -18,6 +18,7 @@ GroundingNetConfig GroundingNetConfig::paper() {
   c.decoder_heads = 12;
   c.ffn_multiplier = 4;
   c.align_dim = 256;
+  c.max_vertices = 30000;  // App. B.3 samples at most 30000 points per scene
   return c;
 }
 
@@ -27,6 +28,7 @@ GroundingNetConfig GroundingNetConfig::from_json(const Json& j, const std::strin
   r.get("vl_dim", c.vl_dim);
   r.get("sdf_dim", c.sdf_dim);
   r.get("use_sdf", c.use_sdf);
+  r.get("max_vertices", c.max_vertices);
   r.get("encoder_channels", c.encoder_channels);
   r.get("encoder_blocks", c.encoder_blocks);
   r.get("encoder_heads", c.encoder_heads);
@@ -52,6 +54,7 @@ Json GroundingNetConfig::to_json() const {
   return {{"vl_dim", vl_dim},
           {"sdf_dim", sdf_dim},
           {"use_sdf", use_sdf},
+          {"max_vertices", max_vertices},
           {"encoder_channels", encoder_channels},
           {"encoder_blocks", encoder_blocks},
           {"encoder_heads", encoder_heads},
@@ -74,6 +77,7 @@ void GroundingNetConfig::validate(const std::string& path) const {
   const auto positive = [&](const char* key, int v) { config_require(v > 0, config_key_path(path, key), "must be > 0", v); };
   positive("vl_dim", vl_dim);
   positive("sdf_dim", sdf_dim);
+  positive("max_vertices", max_vertices);
   positive("encoder_channels", encoder_channels);
   positive("encoder_blocks", encoder_blocks);
   positive("encoder_heads", encoder_heads);

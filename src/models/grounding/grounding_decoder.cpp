@@ -69,7 +69,19 @@ GroundingDecoderImpl::GroundingDecoderImpl(const GroundingNetConfig& config)
   }
   align_query_ = register_module("align_query", torch::nn::Linear(w, config.align_dim));
   align_text_ = register_module("align_text", torch::nn::Linear(w, config.align_dim));
+  // Focal-loss prior (RetinaNet, Lin et al. 2017): every token starts at
+  // confidence 0.01, so the many negatives do not swamp the first steps.
+  align_bias_ = register_parameter("align_bias", torch::full({1}, -4.6));
   box_head_ = register_module("box_head", decoder_mlp(w, w, 6));
+  // Reference centres spread over the scene's normalised cube, offsets
+  // predicted around them; sizes start near 0.15 of the scene scale
+  // (softplus(-1.8)), object-sized, not room-sized.
+  query_reference_ = register_parameter("query_reference", torch::rand({config.queries, 3}) * 1.6 - 0.8);
+  {
+    torch::NoGradGuard no_grad;
+    auto* last = box_head_[2]->as<torch::nn::Linear>();
+    last->bias.slice(0, 3, 6).fill_(-1.8);
+  }
   mask_embed_ = register_module("mask_embed", decoder_mlp(w, w, w));
 }
 
@@ -80,9 +92,10 @@ GroundingPrediction GroundingDecoderImpl::heads(const torch::Tensor& queries, co
   GroundingPrediction p;
   const torch::Tensor aq = F::normalize(align_query_->forward(queries), unit);  // [M,B,A]
   const torch::Tensor at = F::normalize(align_text_->forward(text), unit);     // [L,B,A]
-  p.token_logits = torch::einsum("mba,lba->bml", {aq, at}) / temperature_;
+  p.token_logits = torch::einsum("mba,lba->bml", {aq, at}) / temperature_ + align_bias_;
   const torch::Tensor box = box_head_->forward(queries).transpose(0, 1);  // [B,M,6]
-  const torch::Tensor normalised = boxes_from_centre_size(box.slice(-1, 0, 3), box.slice(-1, 3, 6));
+  const torch::Tensor normalised =
+      boxes_from_centre_size(box.slice(-1, 0, 3) + query_reference_.unsqueeze(0), box.slice(-1, 3, 6));
   const torch::Tensor centre = frame.centre.to(normalised.options()).repeat({2});
   p.boxes = normalised * frame.scale + centre;
   p.mask_logits = torch::einsum("mbw,gbw->bmg", {mask_embed_->forward(queries), points});

@@ -9,9 +9,10 @@
 // positional encoding is pe_i = MLP(c_i) + MLP(d_i) (paper Eq. after
 // fpt_new_feature; MLP(c_i) alone without SDF features). Heads, shared by the
 // layers and applied after every one (deep supervision):
-//   token alignment: cos(Wq q_m, Wt t_l) / temperature -> [B,M,L],
-//   box: MLP(q_m) -> centre + softplus size in the scene's normalised frame,
-//        returned in metres (xyzxyz),
+//   token alignment: cos(Wq q_m, Wt t_l) / temperature + b -> [B,M,L],
+//   box: MLP(q_m) -> centre (an offset from the query's learned reference
+//        point, as DETR's variants use) + softplus size in the scene's
+//        normalised frame, returned in metres (xyzxyz),
 //   mask: MLP(q_m) . p_g -> [B,M,G] per-vertex logits.
 #pragma once
 #include <torch/nn/module.h>
@@ -71,10 +72,12 @@ class GroundingDecoderImpl : public torch::nn::Module {
   bool use_sdf_;
   double temperature_;
   torch::Tensor query_embed_, query_pos_;  // [M,W] each
+  torch::Tensor query_reference_;          // [M,3] reference box centres, normalised frame
   torch::nn::Linear point_in_{nullptr}, text_in_{nullptr};
   torch::nn::Sequential pos_coords_{nullptr}, pos_sdf_{nullptr};
   std::vector<GroundingDecoderLayer> layers_;
   torch::nn::Linear align_query_{nullptr}, align_text_{nullptr};
+  torch::Tensor align_bias_;  // [1] learned offset of the token logits
   torch::nn::Sequential box_head_{nullptr}, mask_embed_{nullptr};
 };
 

@@ -76,7 +76,8 @@ Assignment match_proposals(const GroundingPrediction& prediction, int64_t b, con
   const torch::Tensor words = target.token_mask.to(prob.scalar_type()) * valid;           // [K,L]
   const torch::Tensor token_cost = -prob.matmul(words.t()) / words.sum(1).clamp_min(1);  // [M,K]
   const torch::Tensor boxes = prediction.boxes[b], gt = target.boxes.to(boxes.scalar_type());
-  const torch::Tensor cost = config.match_token * token_cost + config.match_l1 * box_l1_pairwise(boxes, gt) -
+  const torch::Tensor cost = config.match_token * token_cost +
+                             config.match_l1 * box_l1_pairwise(boxes, gt) / target.length_scale -
                              config.match_giou * box_giou_pairwise(boxes, gt);
   const torch::Tensor c = cost.to(torch::kCPU, torch::kFloat64).contiguous();
   const std::vector<double> values(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
@@ -114,7 +115,7 @@ GroundingLossTerms grounding_loss(const std::vector<GroundingPrediction>& layers
       token_target[b].index_copy_(0, rows, t.token_mask.to(token_target.scalar_type()).index_select(0, cols));
       const torch::Tensor pb = p.boxes[b].index_select(0, rows);
       const torch::Tensor gb = t.boxes.to(pb.scalar_type()).index_select(0, cols);
-      l1 = l1 + (pb - gb).abs().sum();
+      l1 = l1 + (pb - gb).abs().sum() / t.length_scale;
       giou = giou + (1 - box_giou_pairwise(pb, gb).diagonal()).sum();
       const torch::Tensor ml = p.mask_logits[b].index_select(0, rows);
       const torch::Tensor mt = t.vertex_mask.to(ml.scalar_type()).index_select(0, cols);

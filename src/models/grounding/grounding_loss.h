@@ -49,6 +49,10 @@ struct GroundingTarget {
   torch::Tensor boxes;        // [K,6] xyzxyz
   torch::Tensor token_mask;   // [K,L] 0/1: positions of the words that name the object
   torch::Tensor vertex_mask;  // [K,G] 0/1: vertices whose cell holds points of the object
+  // L1 distances are divided by this length (the scene's SceneFrame::scale),
+  // so the box terms weigh the same in small and large scenes, as DETR's
+  // normalised box coordinates do. GIoU is scale-free already.
+  double length_scale = 1.0;
 };
 
 struct GroundingLossTerms {

@@ -6,6 +6,7 @@
 
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
+#include "models/grounding/box_ops.h"
 #include "models/io/module_file.h"
 
 namespace higs {
@@ -38,9 +39,15 @@ TokenBatch GroundingNetImpl::tokenize(const std::vector<std::string>& texts) con
   return out;
 }
 
+GroundingScene GroundingNetImpl::input_scene(const GroundingScene& scene, torch::Tensor* kept) const {
+  return subsample_scene(scene, config_.max_vertices, 0, kept);
+}
+
 torch::Tensor GroundingNetImpl::encode_scene(const GroundingScene& scene) {
   const int64_t g = scene.size();
   TORCH_CHECK(g > 0, "GroundingNet: the scene has no vertex");
+  TORCH_CHECK(g <= config_.max_vertices, "GroundingNet: the scene has ", g, " vertices, the network reads at most ",
+              config_.max_vertices, " (input_scene subsamples)");
   check_tensor(scene.vl, "GroundingNet: scene.vl", {g, config_.vl_dim}, torch::kFloat32);
   if (config_.use_sdf) {
     TORCH_CHECK(scene.sdf.defined(), "GroundingNet: this model uses SDF features, the scene has none");
@@ -59,22 +66,55 @@ std::vector<GroundingPrediction> GroundingNetImpl::decode(const GroundingScene& 
                            frame);
 }
 
-GroundingAnswer best_proposal(const GroundingPrediction& prediction, const TokenBatch& batch, int64_t b) {
-  torch::NoGradGuard no_grad;
-  TORCH_CHECK(b >= 0 && b < prediction.token_logits.size(0), "best_proposal: no query ", b);
+namespace {
+
+// [M]: mean sigmoid token confidence of every proposal at the target's words.
+torch::Tensor proposal_confidence(const GroundingPrediction& prediction, const TokenBatch& batch, int64_t b) {
+  TORCH_CHECK(b >= 0 && b < prediction.token_logits.size(0), "grounding: no query ", b);
   std::vector<int64_t> positions = target_word_positions(batch.words[size_t(b)]);
   if (positions.empty()) {
     for (size_t i = 0; i < batch.words[size_t(b)].size(); ++i) positions.push_back(int64_t(i));
   }
-  const torch::Tensor conf = torch::sigmoid(prediction.token_logits[b])
-                                 .index_select(1, torch::tensor(positions, torch::kInt64))
-                                 .mean(1);  // [M]
+  return torch::sigmoid(prediction.token_logits[b].detach())
+      .index_select(1, torch::tensor(positions, torch::kInt64))
+      .mean(1);
+}
+
+GroundingAnswer answer_of(const GroundingPrediction& prediction, int64_t b, int64_t m, double confidence) {
   GroundingAnswer a;
-  a.proposal = conf.argmax().item<int64_t>();
-  a.confidence = conf[a.proposal].item<double>();
-  a.box = prediction.boxes[b][a.proposal].detach().clone();
-  a.vertex_probability = torch::sigmoid(prediction.mask_logits[b][a.proposal]).detach();
+  a.proposal = m;
+  a.confidence = confidence;
+  a.box = prediction.boxes[b][m].detach().clone();
+  a.vertex_probability = torch::sigmoid(prediction.mask_logits[b][m].detach());
   return a;
+}
+
+}  // namespace
+
+GroundingAnswer best_proposal(const GroundingPrediction& prediction, const TokenBatch& batch, int64_t b) {
+  torch::NoGradGuard no_grad;
+  const torch::Tensor conf = proposal_confidence(prediction, batch, b);
+  const int64_t m = conf.argmax().item<int64_t>();
+  return answer_of(prediction, b, m, conf[m].item<double>());
+}
+
+std::vector<GroundingAnswer> ranked_proposals(const GroundingPrediction& prediction, const TokenBatch& batch,
+                                              int64_t b, int max_answers, double nms_iou) {
+  torch::NoGradGuard no_grad;
+  const torch::Tensor conf = proposal_confidence(prediction, batch, b);
+  const torch::Tensor order = std::get<1>(conf.sort(0, /*descending=*/true));
+  const torch::Tensor iou = box_iou_pairwise(prediction.boxes[b].detach(), prediction.boxes[b].detach());
+  std::vector<GroundingAnswer> out;
+  std::vector<int64_t> kept;
+  for (int64_t k = 0; k < order.size(0) && int(out.size()) < max_answers; ++k) {
+    const int64_t m = order[k].item<int64_t>();
+    bool suppressed = false;
+    for (int64_t j : kept) suppressed = suppressed || iou[m][j].item<double>() > nms_iou;
+    if (suppressed) continue;
+    kept.push_back(m);
+    out.push_back(answer_of(prediction, b, m, conf[m].item<double>()));
+  }
+  return out;
 }
 
 void save_grounding_net(const std::string& path, GroundingNet& net) {

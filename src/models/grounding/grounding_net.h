@@ -41,7 +41,12 @@ class GroundingNetImpl : public torch::nn::Module {
   // known is an error) and pads to the longest query (at most max_tokens).
   TokenBatch tokenize(const std::vector<std::string>& texts) const;
 
-  // Scene features once per scene ([G, encoder_channels]); the decoder reuses them per batch.
+  // The rows this network reads of a scene: at most config().max_vertices,
+  // a fixed draw (seed 0) for inference. kept: [G'] rows of `scene`.
+  GroundingScene input_scene(const GroundingScene& scene, torch::Tensor* kept = nullptr) const;
+
+  // Scene features once per scene ([G, encoder_channels], G <= max_vertices);
+  // the decoder reuses them per batch.
   torch::Tensor encode_scene(const GroundingScene& scene);
   std::vector<GroundingPrediction> decode(const GroundingScene& scene, const torch::Tensor& encoded,
                                           const TokenBatch& batch);
@@ -64,6 +69,12 @@ TORCH_MODULE(GroundingNet);
 // the highest mean sigmoid token confidence at target_word_positions(words)
 // (at every word when the rule finds none).
 GroundingAnswer best_proposal(const GroundingPrediction& prediction, const TokenBatch& batch, int64_t b);
+
+// The proposals of query b by that confidence, best first, at most
+// max_answers, each dropped when its box overlaps a better one's with IoU
+// above nms_iou (non-maximum suppression).
+std::vector<GroundingAnswer> ranked_proposals(const GroundingPrediction& prediction, const TokenBatch& batch,
+                                              int64_t b, int max_answers, double nms_iou = 0.5);
 
 // Weight files (models/io/module_file.h, kind "grounding_net"): parameters,
 // buffers (the frozen word vectors) and the config with its vocabulary.

@@ -1,5 +1,7 @@
 #include "models/grounding/grounding_scene.h"
 
+#include <ATen/CPUGeneratorImpl.h>
+
 #include <unordered_map>
 
 #include "core/base/error.h"
@@ -100,6 +102,26 @@ GroundingScene grounding_scene_from_cloud(const torch::Tensor& points, const tor
   g.centroid_offset = ((mean - centre) / float(voxel_m)).contiguous();
   g.neighbours = hash_neighbours(g.ijk, 1);
   return g;
+}
+
+GroundingScene subsample_scene(const GroundingScene& scene, int64_t max_vertices, uint64_t seed, torch::Tensor* kept) {
+  TORCH_CHECK(max_vertices > 0, "subsample_scene: max_vertices must be > 0");
+  const int64_t g = scene.size();
+  if (g <= max_vertices) {
+    if (kept) *kept = torch::arange(g, torch::kInt64);
+    return scene;
+  }
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
+  const torch::Tensor rows = std::get<0>(torch::randperm(g, gen, torch::kInt64).slice(0, 0, max_vertices).sort());
+  GroundingScene s = scene;
+  s.vl = scene.vl.index_select(0, rows);
+  if (scene.sdf.defined()) s.sdf = scene.sdf.index_select(0, rows);
+  s.coords = scene.coords.index_select(0, rows);
+  s.centroid_offset = scene.centroid_offset.index_select(0, rows);
+  s.ijk = scene.ijk.index_select(0, rows).contiguous();
+  s.neighbours = hash_neighbours(s.ijk, 1);
+  if (kept) *kept = rows;
+  return s;
 }
 
 torch::Tensor vertex_mask_of_points(const GroundingScene& scene, const torch::Tensor& points) {

@@ -46,6 +46,12 @@ GroundingScene grounding_scene_from_map(const SdfMap& map, const std::string& wh
 // feature, centroid offset from the cell centre in voxels.
 GroundingScene grounding_scene_from_cloud(const torch::Tensor& points, const torch::Tensor& features, double voxel_m);
 
+// At most max_vertices rows of `scene`, drawn uniformly without replacement
+// from `seed` (all rows, in order, when it has no more), neighbours
+// recomputed among them. kept (optional): [G'] int64 rows of `scene`.
+GroundingScene subsample_scene(const GroundingScene& scene, int64_t max_vertices, uint64_t seed,
+                               torch::Tensor* kept = nullptr);
+
 // [G] float32: 1 where a point of `points` ([P,3] float32 world) lies in the
 // vertex's cell, else 0.
 torch::Tensor vertex_mask_of_points(const GroundingScene& scene, const torch::Tensor& points);

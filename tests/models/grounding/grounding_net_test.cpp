@@ -18,7 +18,7 @@ namespace {
 // G vertices on a random subset of a 7 x 6 x 3 lattice at 0.1 m.
 GroundingScene random_scene(int64_t keep, int64_t vl_dim, uint64_t seed) {
   torch::manual_seed(seed);
-  const torch::Tensor all = torch::stack(torch::meshgrid({torch::arange(7), torch::arange(6), torch::arange(3)}), -1)
+  const torch::Tensor all = torch::stack(torch::meshgrid({torch::arange(7), torch::arange(6), torch::arange(3)}, "ij"), -1)
                                 .reshape({-1, 3});
   GroundingScene s;
   s.ijk = all.index_select(0, torch::randperm(all.size(0)).slice(0, 0, keep)).contiguous();

@@ -17,6 +17,7 @@ void add_align_command(CLI::App& app, AppState& state);
 void add_ground_command(CLI::App& app, AppState& state);
 void add_train_decoder_command(CLI::App& app, AppState& state);
 void add_train_encoder_command(CLI::App& app, AppState& state);
+void add_train_grounding_command(CLI::App& app, AppState& state);
 
 void add_infer_commands(CLI::App& app, AppState& state) {
   add_synth_command(app, state);
@@ -36,6 +37,7 @@ void add_infer_commands(CLI::App& app, AppState& state) {
 void add_train_commands(CLI::App& app, AppState& state) {
   add_train_decoder_command(app, state);
   add_train_encoder_command(app, state);
+  add_train_grounding_command(app, state);
 }
 
 }  // namespace higs::cli

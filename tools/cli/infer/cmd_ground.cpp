@@ -1,6 +1,8 @@
-// higs_infer ground: training-free grounding (Sec. 3.3.2 of the paper) of a
-// text query in a map with a VL field: boxes.json (ranked boxes) and
-// ground.png (top view coloured by similarity, boxes drawn).
+// higs_infer ground: grounding of a text query in a map with a VL field,
+// either by the SDF-guided grounding network (--model; Sec. 3.3.1) or
+// training-free (--method similarity; Sec. 3.3.2 of the paper):
+// boxes.json (ranked boxes) and ground.png (top view coloured by the
+// network's vertex mask or by similarity, boxes drawn).
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -19,6 +21,7 @@
 #include "models/decoders/vl_decoder.h"
 #include "models/fields/sdf_map_mesh.h"
 #include "models/grounding/free_grounding.h"
+#include "models/grounding/grounding_net.h"
 
 namespace higs::cli {
 namespace {
@@ -30,6 +33,9 @@ struct GroundOptions {
   std::string vl_decoder;         // "" = weights/vl_decoder.pt
   double surface_voxel_m = 0.05;  // query points: vertices of the map's mesh at this spacing
   std::vector<double> truth;      // optional ground-truth box, 6 numbers
+  std::string method;             // "" = network with --model, else similarity
+  std::string model;
+  int max_boxes = 5;
 };
 
 std::vector<Eigen::Vector3f> ground_points_vector(const torch::Tensor& p) {
@@ -40,19 +46,67 @@ std::vector<Eigen::Vector3f> ground_points_vector(const torch::Tensor& p) {
   return out;
 }
 
-void run_ground(const AppState& state, const GroundOptions& o) {
+// The network path: the map's fine VL level with its SDF features in, the
+// proposals ranked by their confidence at the target's words out.
+void run_ground_network(const GroundOptions& o, const SdfMap& map, const std::optional<GroundingPlotBox>& truth,
+                        StagedFolder& staged) {
+  const std::string model_path = o.model.empty() ? default_weights_path("grounding.pt") : o.model;
+  GroundingNet net = load_grounding_net(model_path);
+  const GroundingScene scene =
+      net->input_scene(grounding_scene_from_map(map, "ground: '" + o.input.map + "'"));
+  torch::NoGradGuard no_grad;
+  const TokenBatch batch = net->tokenize({o.text});
+  const GroundingPrediction last = net->forward(scene, batch).back();
+  const std::vector<GroundingAnswer> answers = ranked_proposals(last, batch, 0, o.max_boxes);
+  Json boxes = Json::array();
+  std::vector<GroundingPlotBox> drawn;
+  for (const auto& a : answers) {
+    const auto b = a.box.to(torch::kFloat64).contiguous();
+    const double* v = b.data_ptr<double>();
+    boxes.push_back({{"box", {v[0], v[1], v[2], v[3], v[4], v[5]}}, {"score", a.confidence}, {"proposal", a.proposal}});
+    if (drawn.size() < 3) drawn.push_back({{v[0], v[1], v[2]}, {v[3], v[4], v[5]}});
+  }
+  Json result = {{"text", o.text},
+                 {"method", "network"},
+                 {"model", model_path},
+                 {"boxes", boxes},
+                 {"vertices", scene.size()},
+                 {"map", o.input.map}};
+  if (truth && !drawn.empty()) result["top1_iou"] = box_iou(drawn[0].min, drawn[0].max, truth->min, truth->max);
+  write_file_atomic(staged.staged("boxes.json"), result.dump(2) + "\n");
+  const torch::Tensor p = answers.front().vertex_probability.contiguous();
+  write_grounding_plot_png(staged.staged("ground.png"), ground_points_vector(scene.coords),
+                           std::vector<float>(p.data_ptr<float>(), p.data_ptr<float>() + p.numel()), drawn, truth,
+                           {"\"" + o.text + "\"", 720});
+  write_effective_config(staged.path(), {{"ground", {{"method", "network"}, {"model", model_path}}},
+                                         {"input", o.input.to_json()}});
+  staged.commit();
+  const auto& best = result["boxes"][0];
+  std::printf("\"%s\": box %s confidence %.3f (network, %lld vertices)\n", o.text.c_str(), best["box"].dump().c_str(),
+              best["score"].get<double>(), static_cast<long long>(scene.size()));
+  spdlog::info("ground: {} boxes from the network over {} vertices -> '{}'", answers.size(), scene.size(), o.out);
+}
+
+void run_ground(const AppState& state, GroundOptions o) {
+  if (o.method.empty()) o.method = o.model.empty() ? "similarity" : "network";
+  if (o.method != "network" && o.method != "similarity") {
+    throw Error("ground: --method '" + o.method + "' is not a method; use network or similarity");
+  }
   const Json doc = resolve_config(state.opts, {"ground"});
   const FreeGroundingConfig config = FreeGroundingConfig::from_json(doc.value("ground", Json::object()), "ground");
   if (!o.truth.empty() && o.truth.size() != 6) {
     throw Error("ground: --truth takes 6 numbers x0 y0 z0 x1 y1 z1, got " + std::to_string(o.truth.size()));
   }
   StagedFolder staged("--out", o.out, {{"--map", o.input.map}, {"--decoder", o.input.decoder},
-                                       {"--vl-decoder", o.vl_decoder}});
+                                       {"--vl-decoder", o.vl_decoder}, {"--model", o.model}});
   const SdfMap map = o.input.load();
   if (map.num_submaps() != 1) {
     throw Error("ground: '" + o.input.map + "' has " + std::to_string(map.num_submaps()) +
-                " submaps; training-free grounding reads single-submap maps (higs_infer map)");
+                " submaps; grounding reads single-submap maps (higs_infer map)");
   }
+  std::optional<GroundingPlotBox> truth;
+  if (!o.truth.empty()) truth = GroundingPlotBox{{o.truth[0], o.truth[1], o.truth[2]}, {o.truth[3], o.truth[4], o.truth[5]}};
+  if (o.method == "network") return run_ground_network(o, map, truth, staged);
   const std::string vl_path = o.vl_decoder.empty() ? default_weights_path("vl_decoder.pt") : o.vl_decoder;
   VlField vl = sdf_map_vl_field(map, load_vl_decoder(vl_path), o.input.map, 0, o.input.allow_other_decoder);
   vl->eval();
@@ -79,11 +133,8 @@ void run_ground(const AppState& state, const GroundOptions& o) {
                  {"map", o.input.map},
                  {"vl_decoder", vl_path},
                  {"config", config.to_json()}};
-  std::optional<GroundingPlotBox> truth;
-  if (!o.truth.empty()) {
-    truth = GroundingPlotBox{{o.truth[0], o.truth[1], o.truth[2]}, {o.truth[3], o.truth[4], o.truth[5]}};
-    if (!r.boxes.empty()) result["top1_iou"] = box_iou(r.boxes[0].min, r.boxes[0].max, truth->min, truth->max);
-  }
+  result["method"] = "similarity";
+  if (truth && !r.boxes.empty()) result["top1_iou"] = box_iou(r.boxes[0].min, r.boxes[0].max, truth->min, truth->max);
   write_file_atomic(staged.staged("boxes.json"), result.dump(2) + "\n");
   std::vector<GroundingPlotBox> drawn;
   for (size_t k = 0; k < std::min<size_t>(3, r.boxes.size()); ++k) drawn.push_back({r.boxes[k].min, r.boxes[k].max});
@@ -108,9 +159,14 @@ void run_ground(const AppState& state, const GroundOptions& o) {
 void add_ground_command(CLI::App& app, AppState& state) {
   auto o = std::make_shared<GroundOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "ground", "Find the object a text names in a map with a VL field (training-free); write boxes.json, ground.png");
+      "ground", "Find the object a text names in a map with a VL field; write boxes.json, ground.png");
   cmd->footer(
-      "The text is embedded by the synthetic world's text side (the stand-in for CLIP's text\n"
+      "--method network (the default with --model): the SDF-guided grounding network reads the\n"
+      "map's fine VL level and its SDF features and ranks its proposals by their confidence at the\n"
+      "query's target words (the first words that are not a determiner or a relation); boxes.json\n"
+      "holds the best --max-boxes boxes after non-maximum suppression, ground.png colours the\n"
+      "vertices by the best proposal's mask. The query must share words with the model's vocabulary.\n"
+      "--method similarity (the default without --model, training-free): the text is embedded by the synthetic world's text side (the stand-in for CLIP's text\n"
       "encoder). The map's surface (mesh vertices at --surface-voxel) is decoded by the VL field,\n"
       "scored by cosine similarity, and points within ground.relative_margin of the best score are\n"
       "grouped into objects by connected cells of ground.cluster_voxel_m (config section \"ground\"),\n"
@@ -120,6 +176,11 @@ void add_ground_command(CLI::App& app, AppState& state) {
   cmd->add_option("--text", o->text, "Query, e.g. \"the red chair\"")->required();
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--vl-decoder", o->vl_decoder, "VL decoder weights (default: weights/vl_decoder.pt)");
+  cmd->add_option("--method", o->method, "network or similarity (default: network with --model, else similarity)");
+  cmd->add_option("--model", o->model, "Grounding network weights (--method network; default: weights/grounding.pt)");
+  cmd->add_option("--max-boxes", o->max_boxes, "Boxes written by the network path")
+      ->check(kPositive)
+      ->capture_default_str();
   cmd->add_option("--surface-voxel", o->surface_voxel_m, "Spacing of the surface query points in metres")
       ->check(kPositive)
       ->capture_default_str();

@@ -1,0 +1,37 @@
+// Accuracy of a grounding network on prepared rooms (the paper's Table 2
+// protocol): the top-1 box of every utterance against its target's
+// ground-truth box; Acc@25 / Acc@50 = share with IoU >= 0.25 / 0.5, overall
+// and per relation, and the time per query (scene encoding shared by a
+// room's queries is included, divided over them).
+#pragma once
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/base/config.h"
+#include "models/grounding/grounding_net.h"
+#include "train/grounding/grounding_rooms.h"
+
+namespace higs {
+
+struct GroundingTally {
+  int n = 0, hit25 = 0, hit50 = 0;
+  double iou_sum = 0;
+  void add(double iou);
+  double acc25() const { return n ? double(hit25) / n : 0.0; }
+  double acc50() const { return n ? double(hit50) / n : 0.0; }
+  Json to_json() const;  // {"queries", "acc25", "acc50", "mean_iou"}
+};
+
+struct GroundingEvaluation {
+  GroundingTally all;
+  std::map<std::string, GroundingTally> by_relation;
+  double ms_per_query = 0;
+  Json to_json() const;
+};
+
+// Runs the network (eval mode, no gradient) over every utterance of the
+// rooms, `batch` queries per decoder call.
+GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<GroundingRoom>& rooms, int batch = 16);
+
+}  // namespace higs

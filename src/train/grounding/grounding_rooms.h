@@ -1,0 +1,70 @@
+// The synthetic rooms of grounding training and evaluation: each room is
+// mapped once by our pipeline (SDF + VL jointly, higs_infer map's
+// run_sdf_mapping without meshing) and cached as a map file, so training
+// never re-maps; its network input is the map's fine VL level
+// (models/grounding/grounding_scene.h), its targets the referring
+// expressions of the synthetic world with their objects' boxes and vertex
+// masks (a vertex is 1 when a point of the object's ground-truth surface,
+// sampled from the scene mesh, lies in its cell).
+//
+// Cache: DIR/room_<seed>.higs holds the map and, in its info record, the
+// key it was made for: an FNV-1a hash of the room's world settings, the
+// mapping config and the content hashes of the decoders and encoders. A file
+// with another key is mapped again and replaced.
+#pragma once
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/data/dataset.h"
+#include "core/synth/types.h"
+#include "models/decoders/sdf_decoder.h"
+#include "models/decoders/vl_decoder.h"
+#include "models/encoders/sdf_encoder.h"
+#include "models/encoders/vl_encoder.h"
+#include "models/grounding/grounding_scene.h"
+#include "slam/mapping/sdf_map_run.h"
+#include "train/common/training_rooms.h"
+
+namespace higs {
+
+// The networks that map a room.
+struct RoomMappers {
+  SdfDecoder decoder{nullptr};
+  std::vector<SdfEncoder> encoders;
+  VlDecoder vl_decoder{nullptr};
+  std::vector<VlEncoder> vl_encoders;
+};
+
+struct GroundingRoom {
+  uint64_t seed = 0;
+  std::string split;  // the referring generator's split of the seed
+  SdfMap map;  // the room's map (SDF + VL grids)
+  GroundingScene scene;
+  std::map<int, ObjectBox> objects;           // by instance id
+  std::map<int, torch::Tensor> vertex_masks;  // [G] float32 per object id
+  std::vector<synth::Utterance> utterances;
+  std::vector<synth::ReferringQuery> queries;  // parsed, one per utterance
+  int64_t map_bytes = 0;                       // SDF + VL grids (features and index tensors)
+  double mapping_s = 0;                        // 0 when read from the cache
+};
+
+// Maps (or reads from cache_dir, "" = no cache) the rooms of `seeds` with
+// the world settings of `rooms`, features and utterances on. Progress bar
+// "grounding rooms". Rooms without any referring expression are skipped
+// (with a warning). Throws higs::Error naming the seed of a room without a
+// VL grid, and when no room is left.
+std::vector<GroundingRoom> prepare_grounding_rooms(const TrainingRoomsConfig& rooms,
+                                                   const std::vector<uint64_t>& seeds,
+                                                   const SdfMapRunConfig& mapping, const RoomMappers& mappers,
+                                                   const std::string& cache_dir, int64_t object_points);
+
+// Positions in `words` (TextVocabulary::tokenize_words of the utterance)
+// of the words that name the query's target: the first occurrence of its
+// category (compounds joined) and the colour word right before it when the
+// name has one. Falls back to target_word_positions(words) when the
+// category is not among the words (e.g. truncated).
+std::vector<int64_t> query_target_positions(const std::vector<std::string>& words,
+                                            const synth::ReferringQuery& query);
+
+}  // namespace higs

@@ -1,0 +1,79 @@
+// The grounding network end to end on two tiny rooms: `higs_train grounding`
+// maps and caches the rooms, trains, writes weights + sidecar; a resumed run
+// repeats the loss curve of an uninterrupted one; `higs_infer ground
+// --model` answers a query on a cached map with the network.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/base/config.h"
+#include "support/test_util.h"
+
+namespace higs {
+namespace {
+
+// Rooms 3002 and 3003 hold referring expressions; 8 frames at 80 x 60, a
+// short mapping and a tiny network keep each run to seconds.
+const char* kTinyGrounding =
+    " --set train_grounding.train_seeds=[3002,3003] --set train_grounding.frames_per_scene=8"
+    " --set train_grounding.width=80 --set train_grounding.height=60"
+    " --set train_grounding.mapping.mapping.epochs=3 --set train_grounding.object_points=20000"
+    " --set train_grounding.max_utterances_per_room=8 --set train_grounding.utterances_per_item=4"
+    " --set train_grounding.net.max_vertices=512 --set train_grounding.net.encoder_channels=16"
+    " --set train_grounding.net.encoder_blocks=1 --set train_grounding.net.text_width=16"
+    " --set train_grounding.net.text_layers=1 --set train_grounding.net.decoder_width=16"
+    " --set train_grounding.net.decoder_layers=2 --set train_grounding.net.queries=4"
+    " --set train_grounding.net.align_dim=8 --set train_grounding.swa_epochs=1";
+
+std::vector<double> loss_curve(const Json& sidecar) {
+  std::vector<double> out;
+  for (const auto& e : sidecar.at("loss_history")) out.push_back(e.at("total").get<double>());
+  return out;
+}
+
+TEST(GroundingCli, TrainsResumesAndGroundsWithTheNetwork) {
+  const std::string dir = test::temp_dir("grounding_cli");
+  const std::string train = "HIGS_CACHE_DIR=" + dir + "/cache " + test::bin("higs_train") + " --quiet grounding";
+  auto r = test::run_command(train + " --out " + dir + "/full.pt --epochs 3" + kTinyGrounding);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json full = load_json_file(dir + "/full.json");
+  EXPECT_EQ(full["world_size"], 1);
+  EXPECT_EQ(full["rooms"]["train"].get<int>() + full["rooms"]["val"].get<int>(), 2);
+  EXPECT_GT(full["final_metrics"]["training"]["all"]["queries"].get<int>(), 0);
+  EXPECT_GT(full["config"]["net"]["vocabulary"]["words"].size(), 10u);
+  ASSERT_EQ(loss_curve(full).size(), 3u);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/cache/grounding_rooms/room_3002.higs"));
+
+  // Two epochs, then resume to three: the same curve (maps now from the cache).
+  r = test::run_command(train + " --out " + dir + "/part.pt --epochs 2" + kTinyGrounding);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_command(train + " --out " + dir + "/part.pt --epochs 3 --resume" + kTinyGrounding);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json resumed = load_json_file(dir + "/part.json");
+  EXPECT_EQ(resumed["resumed_from_epoch"], 2);
+  const auto a = loss_curve(full), b = loss_curve(resumed);
+  ASSERT_EQ(b.size(), a.size());
+  for (size_t k = 0; k < a.size(); ++k) EXPECT_NEAR(b[k], a[k], 1e-4 * std::max(1.0, std::abs(a[k]))) << "epoch " << k;
+
+  // The network path of `ground` on a cached map.
+  r = test::run_command(test::bin("higs_infer") + " --quiet ground --map " + dir +
+                        "/cache/grounding_rooms/room_3002.higs --model " + dir + "/full.pt --text \"the chair\" --out " +
+                        dir + "/g --truth 0 0 0 1 1 1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json g = load_json_file(dir + "/g/boxes.json");
+  EXPECT_EQ(g["method"], "network");
+  ASSERT_GE(g["boxes"].size(), 1u);
+  EXPECT_EQ(g["boxes"][0]["box"].size(), 6u);
+  EXPECT_LE(g["vertices"].get<int>(), 512);
+  EXPECT_TRUE(g.contains("top1_iou"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/g/ground.png"));
+  // A query the model's vocabulary does not know is refused, naming it.
+  r = test::run_command(test::bin("higs_infer") + " --quiet ground --map " + dir +
+                        "/cache/grounding_rooms/room_3002.higs --model " + dir + "/full.pt --text \"zebra\" --out " +
+                        dir + "/z");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("vocabulary"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace higs

@@ -1,0 +1,144 @@
+// The SDF-guided grounding network on held-out synthetic rooms (Table 2 of
+// the paper: "Ours w/ SDF features" vs "w/o SDF features"), with the
+// training-free similarity grounding on the same maps in the same run.
+// Rooms: the evaluation seeds 0..99 whose referring split is "test" (never
+// trained on: training refuses seeds below 1000 and uses 3000..), mapped
+// with the training world settings (the grounding rooms' cache is shared
+// with higs_train grounding). Top-1 box IoU with the target's ground-truth
+// box >= 0.25 / 0.5 gives Acc@25 / Acc@50, overall and per relation.
+// Memory per room: with SDF = SDF + VL grids (features and index tensors);
+// without SDF = VL grid; similarity = VL grid + its query points (the
+// fine-level vertices, 3 float32 each). Time: ms per query on the threads
+// given (scene encoding shared by a room's queries included).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "bench_util.h"
+#include "cli/common/weights.h"
+#include "core/base/clock.h"
+#include "core/synth/referring.h"
+#include "core/synth/semantics.h"
+#include "models/grounding/free_grounding.h"
+#include "slam/semantics/vl_encoder_init.h"
+#include "train/grounding/grounding_training.h"
+
+namespace {
+
+std::string bench_cache_dir() {
+  if (const char* c = std::getenv("HIGS_CACHE_DIR"); c && *c) return std::string(c) + "/grounding_rooms";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/higs/grounding_rooms";
+  return ".higs-cache/grounding_rooms";
+}
+
+// Training-free grounding at the rooms' fine-level vertices.
+higs::GroundingEvaluation similarity_grounding(const std::vector<higs::GroundingRoom>& rooms,
+                                               higs::VlDecoder decoder) {
+  using namespace higs;
+  torch::NoGradGuard no_grad;
+  const synth::SemanticTable table;
+  const FreeGroundingConfig gc;
+  GroundingEvaluation out;
+  double total_s = 0;
+  for (const auto& room : rooms) {
+    const auto t0 = Clock::now();
+    VlField vl(room.map.submaps[0].vl, decoder);
+    vl->eval();
+    const torch::Tensor f = vl->features_no_grad(room.scene.coords);
+    const torch::Tensor unit = f / f.norm(2, 1, true).clamp_min(1e-8);
+    for (const auto& u : room.utterances) {
+      const torch::Tensor text = table.text_embedding(u.text);
+      const FreeGroundingResult g = ground_scored(room.scene.coords, unit.matmul(text / text.norm()), gc);
+      const ObjectBox& gt = room.objects.at(u.target_id);
+      const double iou = g.boxes.empty() ? 0.0 : box_iou(g.boxes[0].min, g.boxes[0].max, gt.min, gt.max);
+      out.all.add(iou);
+      out.by_relation[u.relation].add(iou);
+    }
+    total_s += seconds_since(t0);
+  }
+  out.ms_per_query = out.all.n ? 1000.0 * total_s / out.all.n : 0.0;
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("bench_grounding: the SDF-guided grounding network with and without SDF features, and "
+               "training-free grounding, on held-out synthetic rooms");
+  int rooms_wanted = 8;
+  std::string model, model_no_sdf, cache_dir;
+  higs::bench::BenchOptions bo;
+  app.add_option("--rooms", rooms_wanted, "held-out test rooms (the first seeds of 0..99 with split \"test\")")
+      ->capture_default_str();
+  app.add_option("--model", model, "network with SDF features (default weights/grounding.pt)");
+  app.add_option("--model-no-sdf", model_no_sdf, "network without (default weights/grounding_no_sdf.pt)");
+  app.add_option("--cache-dir", cache_dir, "the rooms' map cache (default as higs_train grounding)");
+  higs::bench::add_bench_options(app, bo);
+  return higs::bench::run_bench(app, bo, argc, argv, [&] {
+    using namespace higs;
+    const GroundingTrainingConfig tc;  // the world settings the networks were trained with
+    std::vector<uint64_t> seeds;
+    for (uint64_t s = 0; s < 100 && int(seeds.size()) < rooms_wanted; ++s) {
+      if (synth::split_for_seed(s, tc.synth.referring) == "test") seeds.push_back(s);
+    }
+    RoomMappers mappers;
+    mappers.decoder = load_sdf_decoder(cli::default_weights_path("sdf_decoder.pt"));
+    mappers.encoders = load_sdf_encoders(cli::sdf_encoder_dir_or_shipped("", 2), 2);
+    const std::string vl_path = cli::default_weights_path("vl_decoder.pt");
+    mappers.vl_decoder = load_vl_decoder(vl_path);
+    mappers.vl_encoders = load_vl_encoders(std::filesystem::path(vl_path).parent_path().string(), 2);
+    const std::vector<GroundingRoom> rooms = prepare_grounding_rooms(
+        tc, seeds, tc.mapping, mappers, cache_dir.empty() ? bench_cache_dir() : cache_dir, tc.object_points);
+    double sdf_vl_mb = 0, vl_mb = 0, points_mb = 0;
+    int utterances = 0;
+    for (const auto& r : rooms) {
+      sdf_vl_mb += double(r.map_bytes) / 1e6;
+      vl_mb += double(r.map.vl_grid_bytes()) / 1e6;
+      points_mb += double(r.scene.size() * 3 * 4) / 1e6;
+      utterances += int(r.utterances.size());
+    }
+    const double nr = double(rooms.size());
+    struct Row {
+      std::string name;
+      GroundingEvaluation e;
+      double mb;
+    };
+    std::vector<Row> rows;
+    for (const auto& [name, path, mb] :
+         {std::tuple<std::string, std::string, double>{"network w/ SDF", model.empty() ? cli::default_weights_path("grounding.pt") : model, sdf_vl_mb / nr},
+          {"network w/o SDF", model_no_sdf.empty() ? cli::default_weights_path("grounding_no_sdf.pt") : model_no_sdf, vl_mb / nr}}) {
+      GroundingNet net = load_grounding_net(path);
+      rows.push_back({name, evaluate_grounding(net, rooms), mb});
+    }
+    rows.push_back({"similarity (free)", similarity_grounding(rooms, mappers.vl_decoder), (vl_mb + points_mb) / nr});
+    std::printf("\n%zu test rooms, %d utterances\n", rooms.size(), utterances);
+    std::printf("%-20s %8s %8s %9s %10s %10s\n", "method", "Acc@25", "Acc@50", "mean IoU", "MB/room", "ms/query");
+    Json results = Json::object();
+    for (const auto& r : rows) {
+      std::printf("%-20s %8.3f %8.3f %9.3f %10.3f %10.1f\n", r.name.c_str(), r.e.all.acc25(), r.e.all.acc50(),
+                  r.e.all.n ? r.e.all.iou_sum / r.e.all.n : 0.0, r.mb, r.e.ms_per_query);
+      results[r.name] = r.e.to_json();
+      results[r.name]["mb_per_room"] = r.mb;
+    }
+    std::printf("\nper relation, Acc@25 / Acc@50:\n%-10s %5s", "relation", "n");
+    for (const auto& r : rows) std::printf("  %-19s", r.name.c_str());
+    std::printf("\n");
+    for (const auto& [rel, t] : rows[0].e.by_relation) {
+      std::printf("%-10s %5d", rel.c_str(), t.n);
+      for (const auto& r : rows) {
+        const auto& x = r.e.by_relation.at(rel);
+        std::printf("  %8.3f / %-8.3f", x.acc25(), x.acc50());
+      }
+      std::printf("\n");
+    }
+    if (!bo.json_file.empty()) {
+      bench::write_json(bo.json_file, {{"bench", "bench_grounding"},
+                                       {"seeds", seeds},
+                                       {"utterances", utterances},
+                                       {"results", results}});
+    }
+    return 0;
+  });
+}
