@@ -1,8 +1,8 @@
 // The SDF-guided grounding network on held-out synthetic rooms (Table 2 of
 // the paper: "Ours w/ SDF features" vs "w/o SDF features"), with the
 // training-free similarity grounding on the same maps in the same run.
-// Rooms: the evaluation seeds 0..99 whose referring split is "test" (never
-// trained on: training refuses seeds below 1000 and uses 3000..), mapped
+// Rooms: the seeds of 0..99 (never trained on) and of the training range
+// 3000..3119 whose referring split is "test" (training skips those), mapped
 // with the training world settings (the grounding rooms' cache is shared
 // with higs_train grounding). Top-1 box IoU with the target's ground-truth
 // box >= 0.25 / 0.5 gives Acc@25 / Acc@50, overall and per relation.
@@ -67,10 +67,12 @@ higs::GroundingEvaluation similarity_grounding(const std::vector<higs::Grounding
 int main(int argc, char** argv) {
   CLI::App app("bench_grounding: the SDF-guided grounding network with and without SDF features, and "
                "training-free grounding, on held-out synthetic rooms");
-  int rooms_wanted = 8;
+  int rooms_wanted = 40;
   std::string model, model_no_sdf, cache_dir;
   higs::bench::BenchOptions bo;
-  app.add_option("--rooms", rooms_wanted, "held-out test rooms (the first seeds of 0..99 with split \"test\")")
+  app.add_option("--rooms", rooms_wanted,
+                 "held-out room seeds (the first of 0..99, then 3000..3119, with split \"test\"; those without "
+                 "referring expressions are skipped)")
       ->capture_default_str();
   app.add_option("--model", model, "network with SDF features (default weights/grounding.pt)");
   app.add_option("--model-no-sdf", model_no_sdf, "network without (default weights/grounding_no_sdf.pt)");
@@ -80,8 +82,11 @@ int main(int argc, char** argv) {
     using namespace higs;
     const GroundingTrainingConfig tc;  // the world settings the networks were trained with
     std::vector<uint64_t> seeds;
-    for (uint64_t s = 0; s < 100 && int(seeds.size()) < rooms_wanted; ++s) {
-      if (synth::split_for_seed(s, tc.synth.referring) == "test") seeds.push_back(s);
+    std::vector<uint64_t> candidates;
+    for (uint64_t s = 0; s < 100; ++s) candidates.push_back(s);
+    for (uint64_t s = 3000; s < 3120; ++s) candidates.push_back(s);
+    for (uint64_t s : candidates) {
+      if (int(seeds.size()) < rooms_wanted && synth::split_for_seed(s, tc.synth.referring) == "test") seeds.push_back(s);
     }
     RoomMappers mappers;
     mappers.decoder = load_sdf_decoder(cli::default_weights_path("sdf_decoder.pt"));

@@ -12,6 +12,7 @@
 #include "core/base/clock.h"
 #include "core/base/error.h"
 #include "core/base/progress.h"
+#include "core/synth/referring.h"
 #include "core/synth/semantics.h"
 #include "train/common/checkpoint_file.h"
 
@@ -195,14 +196,19 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
   GroundingTrainingResult res;
   auto t0 = Clock::now();
   // Rank 0 maps (or reads) the rooms first; the others then read its cache.
+  // Rooms of the generator's "test" split are left to the benchmark.
+  std::vector<uint64_t> seeds;
+  for (uint64_t seed : c.seeds()) {
+    if (synth::split_for_seed(seed, c.synth.referring) != "test") seeds.push_back(seed);
+  }
   std::vector<GroundingRoom> rooms;
   if (!engine.primary()) engine.barrier();
-  rooms = prepare_grounding_rooms(c, c.seeds(), c.mapping, mappers, cache_dir, c.object_points);
+  rooms = prepare_grounding_rooms(c, seeds, c.mapping, mappers, cache_dir, c.object_points);
   if (engine.primary()) engine.barrier();
   res.data_time_s = seconds_since(t0);
   std::vector<size_t> train, val;
   for (size_t r = 0; r < rooms.size(); ++r) (rooms[r].split == "val" ? val : train).push_back(r);
-  if (train.empty()) throw Error("train_grounding: every room seed is a validation room; add training seeds");
+  if (train.empty()) throw Error("train_grounding: no room of the \"train\" split among the seeds; add training seeds");
   res.train_rooms = int(train.size());
   res.val_rooms = int(val.size());
 

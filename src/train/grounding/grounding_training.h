@@ -1,8 +1,9 @@
 // Training of the SDF-guided grounding network (Sec. 3.3.1, App. B.3 of the
 // paper) on the synthetic world's referring expressions: rooms of the
 // training seeds (default 3000..3119, about a third of which hold referring
-// expressions; those whose generator split is "train"
-// train, "val" ones are evaluated at the end), each mapped once and cached
+// expressions; those whose generator split is "train" train, "val" ones are
+// evaluated at the end, "test" ones are left to the benchmark), each mapped
+// once and cached
 // (grounding_rooms.h). One item = up to utterances_per_item utterances of one
 // room decoded together after one pass of the scene encoder; one optimiser
 // step = items_per_step items (the mean of their losses), split over the
