@@ -27,12 +27,6 @@
 
 namespace {
 
-std::string bench_cache_dir() {
-  if (const char* c = std::getenv("HIGS_CACHE_DIR"); c && *c) return std::string(c) + "/grounding_rooms";
-  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/higs/grounding_rooms";
-  return ".higs-cache/grounding_rooms";
-}
-
 // Training-free grounding at the rooms' fine-level vertices.
 higs::GroundingEvaluation similarity_grounding(const std::vector<higs::GroundingRoom>& rooms,
                                                higs::VlDecoder decoder) {
@@ -95,7 +89,7 @@ int main(int argc, char** argv) {
     mappers.vl_decoder = load_vl_decoder(vl_path);
     mappers.vl_encoders = load_vl_encoders(std::filesystem::path(vl_path).parent_path().string(), 2);
     const std::vector<GroundingRoom> rooms = prepare_grounding_rooms(
-        tc, seeds, tc.mapping, mappers, cache_dir.empty() ? bench_cache_dir() : cache_dir, tc.object_points);
+        tc, seeds, tc.mapping, mappers, cache_dir.empty() ? default_grounding_cache_dir() : cache_dir, tc.object_points);
     double sdf_vl_mb = 0, vl_mb = 0, points_mb = 0;
     int utterances = 0;
     for (const auto& r : rooms) {

@@ -73,10 +73,8 @@ GroundingDecoderImpl::GroundingDecoderImpl(const GroundingNetConfig& config)
   // confidence 0.01, so the many negatives do not swamp the first steps.
   align_bias_ = register_parameter("align_bias", torch::full({1}, -4.6));
   box_head_ = register_module("box_head", decoder_mlp(w, w, 6));
-  // Reference centres spread over the scene's normalised cube, offsets
-  // predicted around them; sizes start near 0.15 of the scene scale
-  // (softplus(-1.8)), object-sized, not room-sized.
-  query_reference_ = register_parameter("query_reference", torch::rand({config.queries, 3}) * 1.6 - 0.8);
+  // Sizes start near 0.15 of the scene scale (softplus(-1.8)): object-sized,
+  // not room-sized.
   {
     torch::NoGradGuard no_grad;
     auto* last = box_head_[2]->as<torch::nn::Linear>();
@@ -86,19 +84,25 @@ GroundingDecoderImpl::GroundingDecoderImpl(const GroundingNetConfig& config)
 }
 
 GroundingPrediction GroundingDecoderImpl::heads(const torch::Tensor& queries, const torch::Tensor& text,
-                                                const torch::Tensor& points, const SceneFrame& frame) {
+                                                const torch::Tensor& points, const torch::Tensor& coords_norm,
+                                                const SceneFrame& frame) {
   namespace F = torch::nn::functional;
   const auto unit = F::NormalizeFuncOptions().p(2).dim(-1);
   GroundingPrediction p;
   const torch::Tensor aq = F::normalize(align_query_->forward(queries), unit);  // [M,B,A]
   const torch::Tensor at = F::normalize(align_text_->forward(text), unit);     // [L,B,A]
   p.token_logits = torch::einsum("mba,lba->bml", {aq, at}) / temperature_ + align_bias_;
+  p.mask_logits = torch::einsum("mbw,gbw->bmg", {mask_embed_->forward(queries), points});
+  // Box centre: the mask-weighted mean of the vertex positions plus a
+  // predicted offset, so boxes sit where the proposal's mask puts the object
+  // (an MLP alone from the query regressed boxes far from any object after
+  // 15 epochs here: oracle IoU 0.05); size from the head.
   const torch::Tensor box = box_head_->forward(queries).transpose(0, 1);  // [B,M,6]
-  const torch::Tensor normalised =
-      boxes_from_centre_size(box.slice(-1, 0, 3) + query_reference_.unsqueeze(0), box.slice(-1, 3, 6));
+  const torch::Tensor weights = torch::softmax(p.mask_logits, -1);        // [B,M,G]
+  const torch::Tensor anchor = torch::einsum("bmg,gc->bmc", {weights, coords_norm});
+  const torch::Tensor normalised = boxes_from_centre_size(anchor + box.slice(-1, 0, 3), box.slice(-1, 3, 6));
   const torch::Tensor centre = frame.centre.to(normalised.options()).repeat({2});
   p.boxes = normalised * frame.scale + centre;
-  p.mask_logits = torch::einsum("mbw,gbw->bmg", {mask_embed_->forward(queries), points});
   return p;
 }
 
@@ -123,7 +127,7 @@ std::vector<GroundingPrediction> GroundingDecoderImpl::forward(const torch::Tens
   std::vector<GroundingPrediction> out;
   for (auto& layer : layers_) {
     layer->forward(q, q_pos, t, text_padding, p, point_pos);
-    out.push_back(heads(q, t, p, frame));
+    out.push_back(heads(q, t, p, coords_norm, frame));
   }
   return out;
 }

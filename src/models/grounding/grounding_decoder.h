@@ -10,10 +10,12 @@
 // fpt_new_feature; MLP(c_i) alone without SDF features). Heads, shared by the
 // layers and applied after every one (deep supervision):
 //   token alignment: cos(Wq q_m, Wt t_l) / temperature + b -> [B,M,L],
-//   box: MLP(q_m) -> centre (an offset from the query's learned reference
-//        point, as DETR's variants use) + softplus size in the scene's
-//        normalised frame, returned in metres (xyzxyz),
-//   mask: MLP(q_m) . p_g -> [B,M,G] per-vertex logits.
+//   mask: MLP(q_m) . p_g -> [B,M,G] per-vertex logits,
+//   box: centre = the mask-weighted (softmax over the vertices) mean vertex
+//        position + an offset MLP(q_m), size = softplus(MLP(q_m)), in the
+//        scene's normalised frame, returned in metres (xyzxyz). Locate-3D
+//        regresses the box from the query alone; anchoring it on the mask
+//        is our change (see the README's grounding results).
 #pragma once
 #include <torch/nn/module.h>
 #include <torch/nn/modules/activation.h>
@@ -67,12 +69,11 @@ class GroundingDecoderImpl : public torch::nn::Module {
 
  private:
   GroundingPrediction heads(const torch::Tensor& queries, const torch::Tensor& text, const torch::Tensor& points,
-                            const SceneFrame& frame);
+                            const torch::Tensor& coords_norm, const SceneFrame& frame);
 
   bool use_sdf_;
   double temperature_;
   torch::Tensor query_embed_, query_pos_;  // [M,W] each
-  torch::Tensor query_reference_;          // [M,3] reference box centres, normalised frame
   torch::nn::Linear point_in_{nullptr}, text_in_{nullptr};
   torch::nn::Sequential pos_coords_{nullptr}, pos_sdf_{nullptr};
   std::vector<GroundingDecoderLayer> layers_;

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cstdlib>
 #include <filesystem>
 
 #include "core/base/clock.h"
@@ -55,6 +56,12 @@ std::map<int, torch::Tensor> object_surface_points(const synth::IndoorScene& sce
 }
 
 }  // namespace
+
+std::string default_grounding_cache_dir() {
+  if (const char* c = std::getenv("HIGS_CACHE_DIR"); c && *c) return std::string(c) + "/grounding_rooms";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/higs/grounding_rooms";
+  return ".higs-cache/grounding_rooms";
+}
 
 std::vector<int64_t> query_target_positions(const std::vector<std::string>& words,
                                             const synth::ReferringQuery& query) {

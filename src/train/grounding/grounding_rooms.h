@@ -49,6 +49,10 @@ struct GroundingRoom {
   double mapping_s = 0;                        // 0 when read from the cache
 };
 
+// The default cache folder: $HIGS_CACHE_DIR/grounding_rooms, else
+// ~/.cache/higs/grounding_rooms, else .higs-cache/grounding_rooms.
+std::string default_grounding_cache_dir();
+
 // Maps (or reads from cache_dir, "" = no cache) the rooms of `seeds` with
 // the world settings of `rooms`, features and utterances on. Progress bar
 // "grounding rooms". Rooms without any referring expression are skipped

@@ -30,12 +30,6 @@ struct TrainGroundingOptions {
   bool resume = false;
 };
 
-std::string default_cache_dir() {
-  if (const char* c = std::getenv("HIGS_CACHE_DIR"); c && *c) return std::string(c) + "/grounding_rooms";
-  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/higs/grounding_rooms";
-  return ".higs-cache/grounding_rooms";
-}
-
 void run_train_grounding(const AppState& state, TrainGroundingOptions o) {
   const Json doc = resolve_config(state.opts, {"train_grounding"});
   GroundingTrainingConfig config =
@@ -47,7 +41,7 @@ void run_train_grounding(const AppState& state, TrainGroundingOptions o) {
   if (o.no_sdf) config.net.use_sdf = false;
   config.validate("train_grounding");
   if (o.out.empty()) o.out = config.net.use_sdf ? "weights/grounding.pt" : "weights/grounding_no_sdf.pt";
-  if (o.cache_dir.empty()) o.cache_dir = default_cache_dir();
+  if (o.cache_dir.empty()) o.cache_dir = default_grounding_cache_dir();
   const DistributedContext engine = DistributedContext::from_environment(std::chrono::seconds(3600));
   if (engine.primary()) require_writable_file("--out", o.out);  // before hours of training, not after
   RoomMappers mappers;
