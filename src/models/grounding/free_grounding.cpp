@@ -7,16 +7,10 @@
 
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
+#include "models/grounding/cell_key.h"
 
 namespace higs {
 namespace {
-
-// Integer cell coordinates packed into one key (21 bits per axis, offset so
-// that negative cells fit).
-inline int64_t fg_cell_key(int64_t x, int64_t y, int64_t z) {
-  constexpr int64_t kOff = 1 << 20, kMask = (1 << 21) - 1;
-  return ((x + kOff) & kMask) << 42 | ((y + kOff) & kMask) << 21 | ((z + kOff) & kMask);
-}
 
 int64_t fg_find(std::vector<int64_t>& parent, int64_t i) {
   while (parent[size_t(i)] != i) {
@@ -79,14 +73,14 @@ torch::Tensor cell_components(const torch::Tensor& points, double voxel_m) {
   const int64_t* c = cells.data_ptr<int64_t>();
   std::unordered_map<int64_t, int64_t> index;
   index.reserve(size_t(nc) * 2);
-  for (int64_t i = 0; i < nc; ++i) index.emplace(fg_cell_key(c[3 * i], c[3 * i + 1], c[3 * i + 2]), i);
+  for (int64_t i = 0; i < nc; ++i) index.emplace(lattice_cell_key(c[3 * i], c[3 * i + 1], c[3 * i + 2]), i);
   std::vector<int64_t> parent(static_cast<size_t>(nc));
   std::iota(parent.begin(), parent.end(), 0);
   for (int64_t i = 0; i < nc; ++i) {
     for (int dx = -1; dx <= 1; ++dx) {
       for (int dy = -1; dy <= 1; ++dy) {
         for (int dz = -1; dz <= 1; ++dz) {
-          auto it = index.find(fg_cell_key(c[3 * i] + dx, c[3 * i + 1] + dy, c[3 * i + 2] + dz));
+          auto it = index.find(lattice_cell_key(c[3 * i] + dx, c[3 * i + 1] + dy, c[3 * i + 2] + dz));
           if (it == index.end()) continue;
           const int64_t a = fg_find(parent, i), b = fg_find(parent, it->second);
           if (a != b) parent[size_t(std::max(a, b))] = std::min(a, b);

@@ -7,14 +7,10 @@
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
 #include "models/encoders/fpt_block.h"
+#include "models/grounding/cell_key.h"
 
 namespace higs {
 namespace {
-
-inline int64_t gs_cell_key(int64_t x, int64_t y, int64_t z) {
-  constexpr int64_t kOff = 1 << 20, kMask = (1 << 21) - 1;
-  return ((x + kOff) & kMask) << 42 | ((y + kOff) & kMask) << 21 | ((z + kOff) & kMask);
-}
 
 // x_lattice = R x_world + t for [N,3] float32 points.
 torch::Tensor gs_transform(const Eigen::Matrix4d& T, const torch::Tensor& points) {
@@ -133,12 +129,12 @@ torch::Tensor vertex_mask_of_points(const GroundingScene& scene, const torch::Te
   rows.reserve(size_t(2 * g));
   const torch::Tensor ijk = scene.ijk.contiguous();
   const int64_t* v = ijk.data_ptr<int64_t>();
-  for (int64_t i = 0; i < g; ++i) rows.emplace(gs_cell_key(v[3 * i], v[3 * i + 1], v[3 * i + 2]), i);
+  for (int64_t i = 0; i < g; ++i) rows.emplace(lattice_cell_key(v[3 * i], v[3 * i + 1], v[3 * i + 2]), i);
   const torch::Tensor cells = gs_cells(scene, points);
   const int64_t* c = cells.data_ptr<int64_t>();
   float* m = mask.data_ptr<float>();
   for (int64_t p = 0; p < cells.size(0); ++p) {
-    const auto it = rows.find(gs_cell_key(c[3 * p], c[3 * p + 1], c[3 * p + 2]));
+    const auto it = rows.find(lattice_cell_key(c[3 * p], c[3 * p + 1], c[3 * p + 2]));
     if (it != rows.end()) m[it->second] = 1.0f;
   }
   return mask;
