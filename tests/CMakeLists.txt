@@ -43,6 +43,7 @@ higs_add_test_executable(test_core higs_core
 higs_add_test_executable(test_models higs_models
   SOURCES
     models/baselines/isdf_mlp_test.cpp
+    models/decoders/sdf_decoder_kernel_test.cpp
     models/encoders/sdf_encoder_test.cpp models/encoders/fpt_block_test.cpp models/encoders/vl_encoder_test.cpp
     models/grounding/free_grounding_test.cpp models/grounding/box_ops_test.cpp
     models/grounding/grounding_loss_test.cpp models/grounding/grounding_net_test.cpp
@@ -53,7 +54,7 @@ higs_add_test_executable(test_models higs_models
 
 higs_add_test_executable(test_slam higs_slam
   SOURCES
-    slam/sdf/row_adam_test.cpp slam/sdf/sdf_fit_test.cpp slam/sdf/sdf_loss_test.cpp slam/sdf/sdf_sampling_test.cpp
+    slam/sdf/fused_sdf_cost_test.cpp slam/sdf/row_adam_test.cpp slam/sdf/sdf_fit_test.cpp slam/sdf/sdf_loss_test.cpp slam/sdf/sdf_sampling_test.cpp
     slam/semantics/feature_lifting_test.cpp slam/semantics/joint_mapping_test.cpp
     slam/mapping/grid_builder_test.cpp slam/mapping/local_mapper_test.cpp
     slam/mapping/sdf_encoder_init_test.cpp

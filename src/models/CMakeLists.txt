@@ -4,7 +4,7 @@
 higs_add_library(higs_models
   SOURCES
     io/module_file.cpp
-    decoders/sdf_decoder.cpp decoders/vl_decoder.cpp
+    decoders/sdf_decoder.cpp decoders/sdf_decoder_kernel.cpp decoders/vl_decoder.cpp
     encoders/sdf_encoder.cpp encoders/fpt_block.cpp encoders/vl_encoder.cpp
     fields/fused_sdf_field.cpp fields/sdf_field.cpp fields/sdf_map_io.cpp fields/sdf_map_mesh.cpp
     fields/vl_field.cpp

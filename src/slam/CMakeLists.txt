@@ -5,7 +5,7 @@
 # system (local SLAM, SLAM and localisation runs), baselines (TSDF, MLP).
 higs_add_library(higs_slam
   SOURCES
-    sdf/observed_grid.cpp sdf/ray_bank.cpp sdf/row_adam.cpp sdf/sdf_fit.cpp sdf/sdf_loss.cpp sdf/sdf_sampling.cpp
+    sdf/fused_sdf_cost.cpp sdf/observed_grid.cpp sdf/ray_bank.cpp sdf/row_adam.cpp sdf/sdf_fit.cpp sdf/sdf_loss.cpp sdf/sdf_sampling.cpp
     semantics/feature_bank.cpp semantics/feature_lifting.cpp semantics/vl_encoder_init.cpp semantics/vl_loss.cpp semantics/vl_mapping.cpp
     mapping/grid_builder.cpp mapping/local_mapper.cpp
     mapping/sdf_encoder_init.cpp mapping/sdf_map_run.cpp

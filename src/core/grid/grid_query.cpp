@@ -3,6 +3,8 @@
 // kernels and one branch in kernels_for().
 #include "core/grid/grid_query.h"
 
+#include <algorithm>
+
 #include "core/grid/kernels/grid_query_kernel.h"
 #include "core/base/tensor_check.h"
 
@@ -71,40 +73,61 @@ using grid_query_detail::QueryLayout;
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
+using grid_query_detail::CornerRecords;
 using ForwardKernel = torch::Tensor (*)(const QueryLayout&, const torch::Tensor&,
                                         const std::vector<torch::Tensor>&,
-                                        const std::vector<torch::Tensor>&);
+                                        const std::vector<torch::Tensor>&,
+                                        const std::vector<bool>&, CornerRecords*);
 using BackwardKernel = void (*)(const QueryLayout&, const torch::Tensor&,
                                 const std::vector<torch::Tensor>&,
                                 const std::vector<torch::Tensor>&, const torch::Tensor&, bool,
                                 const std::vector<bool>&, torch::Tensor&,
                                 std::vector<torch::Tensor>&);
 
+using ScatterKernel = void (*)(const QueryLayout&, const std::vector<torch::Tensor>&,
+                               const CornerRecords&, const torch::Tensor&,
+                               const std::vector<bool>&, std::vector<torch::Tensor>&);
+
 struct Kernels {
   ForwardKernel forward;
   BackwardKernel backward;
+  ScatterKernel scatter;
 };
 
 // The one place that picks kernels by device.
 Kernels kernels_for(const torch::Device& device) {
-  if (device.is_cpu()) return {grid_query_detail::forward_cpu, grid_query_detail::backward_cpu};
+  if (device.is_cpu()) {
+    return {grid_query_detail::forward_cpu, grid_query_detail::backward_cpu,
+            grid_query_detail::scatter_features_cpu};
+  }
   TORCH_CHECK(false, "grid_query: this build has kernels for CPU tensors only, got ", device,
               "; move the grid and the points to the CPU");
 }
 
 class GridQueryFunction : public torch::autograd::Function<GridQueryFunction> {
  public:
-  // features is a TensorList so that every F_l is an autograd input; index
-  // and layout are plain arguments (no gradient).
+  // features is a TensorList so that every F_l is an autograd input; index,
+  // layout and the record flags are plain arguments (no gradient). Levels
+  // flagged in `record` keep their corner records for a backward without
+  // point gradient.
   static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& points,
                                at::TensorList features, const std::vector<torch::Tensor>& index,
-                               const std::vector<double>& packed_layout) {
+                               const std::vector<double>& packed_layout,
+                               const std::vector<bool>& record) {
     const QueryLayout layout = QueryLayout::unpack(packed_layout);
     std::vector<torch::Tensor> feats(features.begin(), features.end());
-    torch::Tensor out = kernels_for(points.device()).forward(layout, points, feats, index);
+    const size_t L = feats.size();
+    CornerRecords records;
+    const bool any_record = std::find(record.begin(), record.end(), true) != record.end();
+    torch::Tensor out = kernels_for(points.device())
+                            .forward(layout, points, feats, index, record, any_record ? &records : nullptr);
     variable_list to_save{points};
     to_save.insert(to_save.end(), feats.begin(), feats.end());
     to_save.insert(to_save.end(), index.begin(), index.end());
+    for (size_t l = 0; l < L; ++l) {
+      to_save.push_back(any_record ? records.rows[l] : torch::Tensor());
+      to_save.push_back(any_record ? records.weights[l] : torch::Tensor());
+    }
     ctx->save_for_backward(to_save);
     ctx->saved_data["layout"] = packed_layout;
     return out;
@@ -117,20 +140,34 @@ class GridQueryFunction : public torch::autograd::Function<GridQueryFunction> {
     const torch::Tensor& points = saved[0];
     std::vector<torch::Tensor> feats(saved.begin() + 1, saved.begin() + 1 + L);
     std::vector<torch::Tensor> index(saved.begin() + 1 + L, saved.begin() + 1 + 2 * L);
+    CornerRecords records;
+    for (size_t l = 0; l < L; ++l) {
+      records.rows.push_back(saved[1 + 2 * L + 2 * l]);
+      records.weights.push_back(saved[2 + 2 * L + 2 * l]);
+    }
     const bool need_points = ctx->needs_input_grad(0);
     std::vector<bool> need_feature(L);
-    for (size_t l = 0; l < L; ++l) need_feature[l] = ctx->needs_input_grad(1 + l);
+    bool recorded = true;
+    for (size_t l = 0; l < L; ++l) {
+      need_feature[l] = ctx->needs_input_grad(1 + l);
+      if (need_feature[l] && layout.levels[l].enabled && !records.rows[l].defined()) recorded = false;
+    }
 
     torch::Tensor grad_out = grad_outputs[0].to(points.scalar_type()).contiguous();
     torch::Tensor grad_points;
     std::vector<torch::Tensor> grad_features;
-    kernels_for(points.device())
-        .backward(layout, points, feats, index, grad_out, need_points, need_feature, grad_points,
-                  grad_features);
+    const Kernels k = kernels_for(points.device());
+    if (!need_points && recorded) {
+      k.scatter(layout, feats, records, grad_out, need_feature, grad_features);
+    } else {
+      k.backward(layout, points, feats, index, grad_out, need_points, need_feature, grad_points,
+                 grad_features);
+    }
 
-    // One entry per forward argument: points, each F_l, index, layout.
+    // One entry per forward argument: points, each F_l, index, layout, record.
     variable_list grads{grad_points};
     grads.insert(grads.end(), grad_features.begin(), grad_features.end());
+    grads.emplace_back();
     grads.emplace_back();
     grads.emplace_back();
     return grads;
@@ -175,8 +212,17 @@ torch::Tensor grid_query(const torch::Tensor& points, const GridSpec& spec,
     }
   }
   const torch::Tensor pts = points.to(dtype).contiguous();
+  // Records cost 64 bytes per point and level in float32; they are kept only
+  // when a backward will want feature gradients and may skip the point
+  // gradient (GradMode is off inside the autograd function, so decide here).
+  std::vector<bool> record(L, false);
+  const bool grad_mode = torch::GradMode::is_enabled();
+  for (size_t l = 0; l < L; ++l) {
+    record[l] = grad_mode && !points.requires_grad() && features[l].requires_grad() &&
+                (enabled.empty() || enabled[l]);
+  }
   return GridQueryFunction::apply(pts, at::TensorList(feats), idx,
-                                  QueryLayout::from_spec(spec, enabled).pack());
+                                  QueryLayout::from_spec(spec, enabled).pack(), record);
 }
 
 }  // namespace higs

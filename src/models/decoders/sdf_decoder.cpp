@@ -50,10 +50,33 @@ SdfDecoderImpl::SdfDecoderImpl(SdfDecoderConfig config) : config_(std::move(conf
   }
 }
 
+SdfMlpLayers SdfDecoderImpl::mlp_layers() const {
+  SdfMlpLayers m;
+  for (const torch::nn::Linear& lin : layers_) {
+    m.weight.push_back(lin->weight);
+    m.bias.push_back(lin->bias);
+  }
+  m.relu = config_.activation == "relu";
+  m.softplus_beta = config_.softplus_beta;
+  return m;
+}
+
 torch::Tensor SdfDecoderImpl::forward(const torch::Tensor& features) {
   TORCH_CHECK(features.dim() == 2 && features.size(1) == config_.input_dim,
               "SdfDecoder: features must be [N, ", config_.input_dim, "], got ",
               shape_string(features));
+  const torch::Tensor& w0 = layers_.front()->weight;
+  const bool same_kind = features.device().is_cpu() && w0.device().is_cpu() &&
+                         features.scalar_type() == w0.scalar_type() &&
+                         (features.scalar_type() == torch::kFloat32 || features.scalar_type() == torch::kFloat64);
+  if (same_kind) {
+    bool records = torch::GradMode::is_enabled() && features.requires_grad();
+    for (const torch::nn::Linear& lin : layers_) {
+      records = records || (torch::GradMode::is_enabled() &&
+                            (lin->weight.requires_grad() || lin->bias.requires_grad()));
+    }
+    if (!records) return decode_sdf_mlp(features, mlp_layers(), false).sdf;
+  }
   torch::Tensor x = features;
   for (size_t i = 0; i < layers_.size(); ++i) {
     x = layers_[i]->forward(x);

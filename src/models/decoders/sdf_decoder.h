@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/base/config.h"
+#include "models/decoders/sdf_decoder_kernel.h"
 
 namespace higs {
 
@@ -30,8 +31,14 @@ class SdfDecoderImpl : public torch::nn::Module {
  public:
   explicit SdfDecoderImpl(SdfDecoderConfig config = {});
 
-  // features: [N, input_dim] float -> SDF [N] (metres).
+  // features: [N, input_dim] float -> SDF [N] (metres). When nothing needs
+  // a gradient (no grad mode, or neither the features nor any parameter
+  // require one) on the CPU, it runs the fused kernel of
+  // sdf_decoder_kernel.h instead of the layer-by-layer ops.
   torch::Tensor forward(const torch::Tensor& features);
+
+  // The layers for decode_sdf_mlp (sdf_decoder_kernel.h).
+  SdfMlpLayers mlp_layers() const;
 
   const SdfDecoderConfig& config() const { return config_; }
   // The linear layers in order (hidden layers, then the output layer).

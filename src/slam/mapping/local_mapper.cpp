@@ -13,6 +13,7 @@
 #include "slam/mapping/sdf_encoder_init.h"
 #include "slam/semantics/vl_encoder_init.h"
 #include "slam/semantics/vl_loss.h"
+#include "slam/sdf/fused_sdf_cost.h"
 
 namespace higs {
 
@@ -26,6 +27,7 @@ LocalMappingConfig LocalMappingConfig::from_json(const Json& j, const std::strin
   r.get("initialisation", c.initialisation);
   r.get("decoder_learning_rate", c.decoder_learning_rate);
   r.get("grid_optimiser", c.grid_optimiser);
+  r.get("fused_cost", c.fused_cost);
   r.section("grid", c.grid);
   r.section("init", c.init);
   r.section("vl", c.vl);
@@ -41,6 +43,7 @@ Json LocalMappingConfig::to_json() const {
             {"initialisation", initialisation},
             {"decoder_learning_rate", decoder_learning_rate},
             {"grid_optimiser", grid_optimiser},
+            {"fused_cost", fused_cost},
             {"grid", grid.to_json()},
             {"init", init.to_json()},
             {"vl", vl.to_json()}};
@@ -189,6 +192,9 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
   if (map_vl && vl.on_epoch) vl.on_epoch(0, out.vl_grid, vl_decoder);
 
   const SdfPredictor predict = [&](const torch::Tensor& p) { return decoder->forward(grid->query(p)); };
+  const SdfCost cost = c.fused_cost && !train_decoder
+                           ? SdfCost([&](const SdfSamples& s) { return fused_sdf_cost(grid->query(s.points), s.bound, *decoder, c.loss); })
+                           : sdf_cost_of(predict, c.loss);
   SdfFitHooks hooks;
   hooks.before_epoch = [&](int epoch) {
     for (int l = 1; l < spec.num_levels(); ++l) grid->set_level_enabled(l, epoch >= c.coarse_only_epochs);
@@ -210,7 +216,7 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
       return c.vl.weight * cosine_feature_loss(vl_decoder->forward(out.vl_grid->query(s.points)), s.targets);
     };
   }
-  fit_sdf(bank, predict, opt, c, observed, "map", out, out.timings, hooks);
+  fit_sdf(bank, cost, opt, c, observed, "map", out, out.timings, hooks);
   for (int l = 0; l < spec.num_levels(); ++l) grid->set_level_enabled(l, true);
   if (train_decoder) {
     decoder->eval();

@@ -52,6 +52,11 @@ struct LocalMappingConfig : SdfFitSchedule {
   // Chamfer-L1 on the demo room, see row_adam.h). The VL grid has its own
   // key (vl.optimiser); decoders trained with the map always get "adam".
   std::string grid_optimiser = "adam";
+  // The step's SDF cost through the frozen decoder as one fused op
+  // (slam/sdf/fused_sdf_cost.h; same values as the autograd path up to
+  // summation order). false = decoder and cost as separate autograd ops.
+  // "no-ed" trains the decoder and always takes the autograd path.
+  bool fused_cost = true;
   GridBuilderConfig grid;
   GridInitConfig init;
   VlMappingConfig vl;  // the joint VL field (used when map_local gets VL input)

@@ -1,5 +1,7 @@
 #include "slam/sdf/observed_grid.h"
 
+#include <ATen/Parallel.h>
+
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
 
@@ -18,20 +20,31 @@ ObservedGridBuilder::ObservedGridBuilder(const GridSpec& map_spec, double voxel_
 
 void ObservedGridBuilder::add(const torch::Tensor& points) {
   check_tensor(points, "points", {-1, 3});
-  torch::NoGradGuard no_grad;
+  // One pass over the points, called every mapping step (the tensor-op
+  // version cost ~1 ms per step of 27k samples). Same arithmetic per point
+  // as visited(): cell = floor((p - min) / voxel) in double.
+  const torch::Tensor p = points.detach().to(torch::kFloat64).contiguous();
   const auto res = spec_.resolution(0);
   const double v = spec_.levels[0].voxel_size_m;
-  auto p = points.detach().to(torch::kFloat64);
-  const auto origin = torch::tensor({spec_.bounds_min.x(), spec_.bounds_min.y(), spec_.bounds_min.z()},
-                                    torch::kFloat64);
-  auto cell = ((p - origin) / v).floor();
-  const auto last = torch::tensor({double(res[0] - 2), double(res[1] - 2), double(res[2] - 2)},
-                                  torch::kFloat64);
-  const auto inside = (cell >= 0).all(1).logical_and((cell <= last).all(1));
-  auto c = cell.index_select(0, inside.nonzero().squeeze(1)).to(torch::kInt64);
-  if (c.size(0) == 0) return;
+  const double o[3] = {spec_.bounds_min.x(), spec_.bounds_min.y(), spec_.bounds_min.z()};
+  const double last[3] = {double(res[0] - 2), double(res[1] - 2), double(res[2] - 2)};
   const int64_t cy = res[1] - 1, cz = res[2] - 1;
-  cells_.index_fill_(0, c.select(1, 0) * (cy * cz) + c.select(1, 1) * cz + c.select(1, 2), 1);
+  const double* pp = p.data_ptr<double>();
+  uint8_t* cells = cells_.data_ptr<uint8_t>();
+  at::parallel_for(0, p.size(0), 4096, [&](int64_t begin, int64_t end) {
+    for (int64_t n = begin; n < end; ++n) {
+      double c[3];
+      bool inside = true;  // NaN fails every comparison: outside
+      for (int a = 0; a < 3; ++a) {
+        c[a] = std::floor((pp[3 * n + a] - o[a]) / v);
+        inside = inside && c[a] >= 0.0 && c[a] <= last[a];
+      }
+      if (!inside) continue;
+      // Threads may mark one cell together; all write 1 (relaxed atomic store).
+      __atomic_store_n(&cells[int64_t(c[0]) * (cy * cz) + int64_t(c[1]) * cz + int64_t(c[2])], uint8_t{1},
+                       __ATOMIC_RELAXED);
+    }
+  });
 }
 
 void ObservedGridBuilder::regrid(const GridSpec& map_spec) {

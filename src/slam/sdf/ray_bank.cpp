@@ -1,11 +1,35 @@
 #include "slam/sdf/ray_bank.h"
 
-#include <ATen/CPUGeneratorImpl.h>
+#include <random>
+#include <vector>
+
 
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
 
 namespace higs {
+namespace {
+
+// A uniform random subset of k of the indices [0, n), ascending (Floyd's
+// algorithm: k draws, one bit per index; a full randperm of the millions of
+// rays of a bank cost ~0.4 s per map). mt19937_64 and the modulo draw are
+// the same on every platform, so a seed gives the same subset everywhere.
+torch::Tensor random_subset(int64_t n, int64_t k, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<bool> chosen(size_t(n), false);
+  for (int64_t j = n - k; j < n; ++j) {
+    const int64_t t = int64_t(rng() % uint64_t(j + 1));
+    chosen[size_t(chosen[size_t(t)] ? j : t)] = true;
+  }
+  torch::Tensor idx = torch::empty({k}, torch::kInt64);
+  int64_t* out = idx.data_ptr<int64_t>();
+  for (int64_t i = 0, w = 0; i < n; ++i) {
+    if (chosen[size_t(i)]) out[w++] = i;
+  }
+  return idx;
+}
+
+}  // namespace
 namespace {
 
 // depth [H,W] -> (dirs [N,3] with z = 1, depth [N]) of the valid pixels.
@@ -129,8 +153,7 @@ torch::Tensor RayBank::surface_points(int64_t max_points, uint64_t seed) const {
   if (n <= max_points) {
     idx = torch::arange(n, torch::kInt64);
   } else {
-    auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
-    idx = torch::randperm(n, gen, torch::kInt64).slice(0, 0, max_points);
+    idx = random_subset(n, max_points, seed);
   }
   // Frame of every ray: position in the cumulative counts.
   const auto frame = torch::searchsorted(frame_offset(), idx, /*out_int32=*/false, /*right=*/true) - 1;

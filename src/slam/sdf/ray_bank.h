@@ -37,8 +37,9 @@ class RayBank {
   const torch::Tensor& R_world_sensor() const;  // [F,3,3] float32
   const torch::Tensor& t_world_sensor() const;  // [F,3] float32
 
-  // A random subset (at most max_points, all when fewer) of the measured
-  // points in the world frame: [K,3] float32. Seeded by `seed`.
+  // A uniform random subset (at most max_points, all when fewer) of the
+  // measured points in the world frame, in bank order: [K,3] float32.
+  // Seeded by `seed`, the same subset on every platform.
   torch::Tensor surface_points(int64_t max_points, uint64_t seed = 0) const;
 
   // The same rays under other poses (e.g. perturbed ones for training):

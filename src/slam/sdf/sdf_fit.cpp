@@ -81,7 +81,17 @@ Json SdfFitHistory::history_json() const {
   return j;
 }
 
+SdfCost sdf_cost_of(const SdfPredictor& predict, const SdfLossConfig& loss) {
+  return [predict, loss](const SdfSamples& s) { return sdf_loss(predict(s.points), s.bound, loss); };
+}
+
 void fit_sdf(const RayBank& bank, const SdfPredictor& predict, torch::optim::Optimizer& opt,
+             const SdfFitSchedule& c, ObservedGridBuilder& observed, const std::string& label,
+             SdfFitHistory& history, MappingTimings& timings, const SdfFitHooks& hooks) {
+  fit_sdf(bank, sdf_cost_of(predict, c.loss), opt, c, observed, label, history, timings, hooks);
+}
+
+void fit_sdf(const RayBank& bank, const SdfCost& cost, torch::optim::Optimizer& opt,
              const SdfFitSchedule& c, ObservedGridBuilder& observed, const std::string& label,
              SdfFitHistory& history, MappingTimings& timings, const SdfFitHooks& hooks) {
   c.validate(label);
@@ -129,7 +139,7 @@ void fit_sdf(const RayBank& bank, const SdfPredictor& predict, torch::optim::Opt
         } else {
           opt.zero_grad();
         }
-        const SdfLossTerms loss = sdf_loss(predict(s.points), s.bound, c.loss);
+        const SdfLossTerms loss = cost(s);
         torch::Tensor total = loss.total;
         if (hooks.extra_cost) {
           const auto te = Clock::now();

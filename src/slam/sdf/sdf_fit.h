@@ -70,6 +70,12 @@ struct SdfFitHistory {
 // optimised parameters.
 using SdfPredictor = std::function<torch::Tensor(const torch::Tensor& points)>;
 
+// The cost of one step's samples, differentiable in the optimised parameters:
+// sdf_loss(predict(points), bound) (sdf_cost_of), or a fused equivalent
+// (fused_sdf_cost.h) when the decoder is frozen.
+using SdfCost = std::function<SdfLossTerms(const SdfSamples& samples)>;
+SdfCost sdf_cost_of(const SdfPredictor& predict, const SdfLossConfig& loss);
+
 struct SdfFitHooks {
   std::function<void(int epoch)> before_epoch;  // e.g. a coarse-to-fine switch
   std::function<void(int epochs_done)> after_epoch;  // e.g. snapshots of the map
@@ -80,9 +86,13 @@ struct SdfFitHooks {
   std::function<torch::Tensor(const torch::Tensor& frame_ids, at::Generator& generator)> extra_cost;
 };
 
-// Runs schedule.epochs epochs of `optimizer` on the cost of `predict` over the
-// rays of `bank`, marking every sample in `observed`. Progress is shown under
+// Runs schedule.epochs epochs of `optimizer` on `cost` over the rays of
+// `bank`, marking every sample in `observed`. Progress is shown under
 // `label`. Throws higs::Error when the bank has no valid ray.
+void fit_sdf(const RayBank& bank, const SdfCost& cost, torch::optim::Optimizer& optimizer,
+             const SdfFitSchedule& schedule, ObservedGridBuilder& observed, const std::string& label,
+             SdfFitHistory& history, MappingTimings& timings, const SdfFitHooks& hooks = {});
+// The same with the schedule's cost of `predict` (sdf_cost_of).
 void fit_sdf(const RayBank& bank, const SdfPredictor& predict, torch::optim::Optimizer& optimizer,
              const SdfFitSchedule& schedule, ObservedGridBuilder& observed, const std::string& label,
              SdfFitHistory& history, MappingTimings& timings, const SdfFitHooks& hooks = {});

@@ -207,6 +207,36 @@ TEST(GridQuery, FeatureGradientIdenticalForAnyThreadCount) {
   EXPECT_TRUE(torch::equal(one.out, many.out));
 }
 
+// Points without gradient (mapping): the backward scatters from the
+// forward's corner records instead of locating every point again. Same rows,
+// weights and order, so the feature gradients must be bit-identical to the
+// full backward's (which the gradchecks above cover), with levels disabled
+// too, and close to the reference's.
+TEST(GridQuery, FeatureGradientFromForwardRecordsIsIdentical) {
+  torch::manual_seed(13);
+  for (const auto& sparse : {std::make_pair(false, false), std::make_pair(true, true), std::make_pair(false, true)}) {
+    const GridSpec spec = small_spec(sparse.first, sparse.second);
+    const auto levels = make_levels(spec, torch::kFloat32);
+    const torch::Tensor pts = test_points(spec, torch::kFloat32, 2000);
+    const torch::Tensor w = torch::randn({pts.size(0), 8});
+    for (const std::vector<bool>& enabled : {std::vector<bool>{}, std::vector<bool>{true, false}}) {
+      const Result full = run(grid_query, spec, pts, levels, w, enabled);
+      std::vector<torch::Tensor> f;
+      for (const auto& l : levels) f.push_back(l.features.clone().requires_grad_(true));
+      const torch::Tensor out = grid_query(pts, spec, f, index_of(levels), enabled);
+      (out * w).sum().backward();
+      EXPECT_TRUE(torch::equal(out, full.out));
+      for (size_t l = 0; l < levels.size(); ++l) {
+        ASSERT_EQ(f[l].grad().defined(), full.grad_features[l].defined()) << "level " << l;
+        if (!f[l].grad().defined()) continue;
+        EXPECT_TRUE(torch::equal(f[l].grad(), full.grad_features[l])) << "level " << l;
+      }
+      const Result ref = run(grid_query_reference, spec, pts, levels, w, enabled);
+      EXPECT_LT(max_diff(f[0].grad(), ref.grad_features[0]), 1e-4);
+    }
+  }
+}
+
 TEST(GridQuery, DoublePointsWithFloatFeatures) {
   torch::manual_seed(9);
   const GridSpec spec = small_spec(false, false);

@@ -12,7 +12,8 @@
 // cost threads x |F_l| memory and a reduction pass; a 0.1 m sparse level with
 // 64 features is tens of MB per copy). The price is that each thread reads
 // all 8N row records (4 bytes each), which is small next to the d-wide
-// accumulations.
+// accumulations. When the points need no gradient (mapping), the forward
+// writes the records itself and the backward is the scatter alone.
 #include <ATen/Parallel.h>
 
 #include <cmath>
@@ -64,7 +65,7 @@ std::vector<LevelView<T>> make_views(const QueryLayout& layout,
     v.dim = L.feature_dim;
     v.offset = L.out_offset;
     v.features = features[l].data_ptr<T>();
-    v.index = L.sparse ? index[l].data_ptr<int32_t>() : nullptr;
+    v.index = L.sparse && index[l].defined() ? index[l].data_ptr<int32_t>() : nullptr;
     v.enabled = L.enabled;
   }
   return views;
@@ -158,9 +159,11 @@ inline void with_width(int64_t dim, Fn&& fn) {
   }
 }
 
+// rec_rows[l] / rec_w[l]: corner records of level l (nullptr = not recorded).
 template <typename T>
 void forward_typed(const QueryLayout& layout, const T* pts, int64_t n_points,
-                   const std::vector<LevelView<T>>& views, T* out) {
+                   const std::vector<LevelView<T>>& views, T* out,
+                   const std::vector<int32_t*>& rec_rows, const std::vector<T*>& rec_w) {
   const int64_t D = layout.total_dim;
   T lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
@@ -173,14 +176,24 @@ void forward_typed(const QueryLayout& layout, const T* pts, int64_t n_points,
       const T* p = pts + 3 * n;
       T* o = out + n * D;
       const bool inside = inside_bounds(p, lo, hi);
-      for (const LevelView<T>& v : views) {
+      for (size_t l = 0; l < views.size(); ++l) {
+        const LevelView<T>& v = views[l];
         T* ol = o + v.offset;
+        int32_t* rows = rec_rows[l] ? rec_rows[l] + 8 * n : nullptr;
         if (!inside || !v.enabled) {
           std::fill(ol, ol + v.dim, T(0));
+          if (rows) std::fill(rows, rows + 8, int32_t{-1});
           continue;
         }
         locate(p, v, cell);
         with_width(v.dim, [&](auto width) { blend_cell<decltype(width)::value>(cell, v.features, v.dim, ol); });
+        if (rows) {
+          T* ws = rec_w[l] + 8 * n;
+          for (int k = 0; k < 8; ++k) {
+            rows[k] = static_cast<int32_t>(cell.row[k]);
+            ws[k] = corner_weight(cell, k);
+          }
+        }
       }
     }
   });
@@ -281,15 +294,53 @@ void scatter_feature_grad(const LevelView<T>& v, int64_t rows_total, int64_t n_p
 
 torch::Tensor forward_cpu(const QueryLayout& layout, const torch::Tensor& points,
                           const std::vector<torch::Tensor>& features,
-                          const std::vector<torch::Tensor>& index) {
+                          const std::vector<torch::Tensor>& index, const std::vector<bool>& record,
+                          CornerRecords* records) {
   const int64_t n = points.size(0);
+  const size_t L = layout.levels.size();
   torch::Tensor out = torch::empty({n, layout.total_dim}, points.options());
+  if (records) {
+    records->rows.assign(L, torch::Tensor());
+    records->weights.assign(L, torch::Tensor());
+  }
   AT_DISPATCH_FLOATING_TYPES(points.scalar_type(), "grid_query_forward_cpu", [&] {
     const auto views = make_views<scalar_t>(layout, features, index);
+    std::vector<int32_t*> row_ptr(L, nullptr);
+    std::vector<scalar_t*> w_ptr(L, nullptr);
+    for (size_t l = 0; records && l < L && l < record.size(); ++l) {
+      if (!record[l]) continue;
+      // Written in full by the forward, so they start uninitialised.
+      records->rows[l] = torch::empty({n, 8}, points.options().dtype(torch::kInt32));
+      records->weights[l] = torch::empty({n, 8}, points.options());
+      row_ptr[l] = records->rows[l].data_ptr<int32_t>();
+      w_ptr[l] = records->weights[l].data_ptr<scalar_t>();
+    }
     forward_typed<scalar_t>(layout, points.data_ptr<scalar_t>(), n, views,
-                            out.data_ptr<scalar_t>());
+                            out.data_ptr<scalar_t>(), row_ptr, w_ptr);
   });
   return out;
+}
+
+void scatter_features_cpu(const QueryLayout& layout, const std::vector<torch::Tensor>& features,
+                          const CornerRecords& records, const torch::Tensor& grad_out,
+                          const std::vector<bool>& need_feature,
+                          std::vector<torch::Tensor>& grad_features) {
+  const size_t L = layout.levels.size();
+  grad_features.assign(L, torch::Tensor());
+  AT_DISPATCH_FLOATING_TYPES(grad_out.scalar_type(), "grid_query_scatter_cpu", [&] {
+    const std::vector<torch::Tensor> no_index(L);
+    const auto views = make_views<scalar_t>(layout, features, no_index);
+    for (size_t l = 0; l < L; ++l) {
+      if (!need_feature[l] || l >= records.rows.size() || !records.rows[l].defined()) continue;
+      grad_features[l] = torch::zeros_like(features[l]);
+      const int64_t n = records.rows[l].size(0);
+      scatter_feature_grad<scalar_t>(views[l], features[l].size(0), n, layout.total_dim,
+                                     records.rows[l].data_ptr<int32_t>(),
+                                     records.weights[l].data_ptr<scalar_t>(),
+                                     grad_out.data_ptr<scalar_t>(),
+                                     grad_features[l].data_ptr<scalar_t>());
+    }
+  });
 }
 
 void backward_cpu(const QueryLayout& layout, const torch::Tensor& points,

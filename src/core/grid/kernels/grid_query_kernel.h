@@ -34,12 +34,32 @@ struct QueryLayout {
   static QueryLayout unpack(const std::vector<double>& packed);
 };
 
+// What a forward pass found per point and level, kept for a backward that
+// needs no point gradient (mapping): rows[l] [N,8] int32, the feature rows of
+// the cell's corners (-1 = no feature, outside the bounds or level disabled),
+// and weights[l] [N,8] in the features' dtype, the trilinear weights. Levels
+// that were not recorded hold undefined tensors.
+struct CornerRecords {
+  std::vector<torch::Tensor> rows;
+  std::vector<torch::Tensor> weights;
+};
+
 // Forward: points [N,3], features[l] [N_l, d_l], index[l] [X,Y,Z] int32 for
 // sparse levels (undefined for dense), all contiguous, same floating dtype.
-// Returns [N, total_dim].
+// Returns [N, total_dim]. With `records`, the levels flagged in `record`
+// also write their corner records there (same rows and weights the backward
+// would compute, so a backward from them is bit-identical).
 torch::Tensor forward_cpu(const QueryLayout& layout, const torch::Tensor& points,
                           const std::vector<torch::Tensor>& features,
-                          const std::vector<torch::Tensor>& index);
+                          const std::vector<torch::Tensor>& index,
+                          const std::vector<bool>& record = {}, CornerRecords* records = nullptr);
+
+// Feature gradients from a forward's records: grad_features[l] ([N_l, d_l])
+// for every level with need_feature[l] and records; the others stay undefined.
+void scatter_features_cpu(const QueryLayout& layout, const std::vector<torch::Tensor>& features,
+                          const CornerRecords& records, const torch::Tensor& grad_out,
+                          const std::vector<bool>& need_feature,
+                          std::vector<torch::Tensor>& grad_features);
 
 // Backward of forward_cpu for grad_out [N, total_dim]. Fills grad_points
 // ([N,3], when need_points) and grad_features[l] ([N_l, d_l], when need_feature[l]);
