@@ -30,6 +30,13 @@ namespace higs {
 
 // The schedule (epochs, batches, sampling, costs; sdf_fit.h) plus the grid.
 struct LocalMappingConfig : SdfFitSchedule {
+  // Ten frames per step (the fit's default, iSDF's window, is five): twice
+  // the samples per Adam step and half the steps. Over synthetic rooms 0..4
+  // and 10..14 (README, "Mapping speed") it mapped 14 % faster (the dense
+  // Adam pass is per step) with a higher mean F-score (92.3 vs 91.7 %) and
+  // a lower mean Chamfer-L1 (2.64 vs 2.68 cm).
+  LocalMappingConfig() { frames_per_batch = 10; }
+
   // Adam step size for the grid features. The paper gives none for mapping;
   // tuned on held-out synthetic rooms 0..4: 0.01 beats 0.02 and 0.05 (README).
   double learning_rate = 0.01;

@@ -13,6 +13,9 @@ namespace {
 
 // About this many elements per parallel task (rows are short: 4 or 64).
 constexpr int64_t kElementsPerTask = 16384;
+// Dense groups skip chunks of this many elements until their first non-zero
+// gradient (see update_rows).
+constexpr int64_t kDenseChunk = 1024;
 
 struct AdamConstants {
   double lr, beta1, beta2, eps;
@@ -41,9 +44,17 @@ inline void adam_row(T* __restrict p, T* __restrict m, T* __restrict v, const T*
 
 // row_steps null: dense, every element at step `step`. Else lazy: rows with
 // an all-zero gradient are skipped, the others advance their own step count.
+//
+// Dense groups skip the chunks (kDenseChunk elements) that never had a
+// non-zero gradient: their moments are still zero, and Adam's update of an
+// element with m = v = g = 0 is exactly zero (m and v stay 0, p moves by
+// 0 / (0 + eps)), so skipping them is bit-identical to updating them; it
+// saves the memory traffic of grid regions no ray has reached. `live` holds
+// one flag per chunk, set for good at its first non-zero gradient.
 template <typename T>
 int64_t update_rows(torch::Tensor& param, const torch::Tensor& grad, torch::Tensor& m, torch::Tensor& v,
-                    std::vector<int64_t>* row_steps, int64_t step, const AdamConstants& k) {
+                    std::vector<int64_t>* row_steps, std::vector<uint8_t>& live, int64_t step,
+                    const AdamConstants& k) {
   const int64_t rows = param.dim() == 0 ? 1 : param.size(0);
   const int64_t width = rows == 0 ? 0 : param.numel() / rows;
   T* p = param.data_ptr<T>();
@@ -51,12 +62,25 @@ int64_t update_rows(torch::Tensor& param, const torch::Tensor& grad, torch::Tens
   T* vp = v.data_ptr<T>();
   const T* gp = grad.data_ptr<T>();
   if (!row_steps) {
-    // Every element: one flat loop over contiguous chunks.
     const StepScale scale(k, step);
-    at::parallel_for(0, rows * width, kElementsPerTask, [&](int64_t e0, int64_t e1) {
-      adam_row<T>(p + e0, mp + e0, vp + e0, gp + e0, e1 - e0, k, scale);
+    const int64_t n = rows * width;
+    const int64_t chunks = (n + kDenseChunk - 1) / kDenseChunk;
+    live.resize(size_t(chunks), 0);
+    std::atomic<int64_t> updated{0};
+    // Tasks over whole chunks: each flag is read and written by one thread.
+    at::parallel_for(0, chunks, kElementsPerTask / kDenseChunk, [&](int64_t k0, int64_t k1) {
+      int64_t local = 0;
+      for (int64_t chunk = k0; chunk < k1; ++chunk) {
+        const int64_t c0 = chunk * kDenseChunk, c1 = std::min(n, c0 + kDenseChunk);
+        uint8_t& is_live = live[size_t(chunk)];
+        for (int64_t e = c0; e < c1 && !is_live; ++e) is_live = gp[e] != T(0);
+        if (!is_live) continue;
+        adam_row<T>(p + c0, mp + c0, vp + c0, gp + c0, c1 - c0, k, scale);
+        local += c1 - c0;
+      }
+      updated += local;
     });
-    return rows;
+    return width == 0 ? 0 : updated.load() / width;
   }
   std::atomic<int64_t> touched{0};
   const int64_t grain = std::max<int64_t>(1, kElementsPerTask / std::max<int64_t>(width, 1));
@@ -118,7 +142,8 @@ torch::Tensor RowAdam::step(LossClosure closure) {
       }
       ++s.steps;
       AT_DISPATCH_FLOATING_TYPES(param.scalar_type(), "row_adam", [&] {
-        rows_updated_ += update_rows<scalar_t>(param, grad, s.m, s.v, lazy_[gi] ? &s.row_steps : nullptr, s.steps, k);
+        rows_updated_ += update_rows<scalar_t>(param, grad, s.m, s.v, lazy_[gi] ? &s.row_steps : nullptr,
+                                               s.live_chunks, s.steps, k);
       });
     }
   }

@@ -20,7 +20,8 @@
 // as SparseAdam keeps, was worse: 2.54 cm): free-space vertices seen by few
 // batches no longer drift on their momentum towards larger distances, so
 // spurious zero crossings stay. Dense groups get Adam's ordinary update of
-// every element.
+// every element (skipping, bit-identically, the chunks of elements that never
+// had a non-zero gradient: their update is exactly zero).
 //
 // The update of an element (Kingma & Ba 2015, Alg. 1, as torch::optim::Adam
 // writes it, no weight decay, no AMSGrad):
@@ -60,7 +61,8 @@ class RowAdam : public torch::optim::Optimizer {
   // its gradient tensor over instead of adding it to a zeroed one.
   void clear_gradients();
 
-  // Rows updated by the last step, summed over parameters (for logs and tests).
+  // Rows updated by the last step, summed over parameters (for logs and
+  // tests); for dense groups, the rows of chunks that have had a gradient.
   int64_t rows_updated_last_step() const { return rows_updated_; }
 
  private:
@@ -68,6 +70,7 @@ class RowAdam : public torch::optim::Optimizer {
     torch::Tensor m, v;
     std::vector<int64_t> row_steps;  // lazy: one step count per row
     int64_t steps = 0;               // dense: one step count
+    std::vector<uint8_t> live_chunks;  // dense: chunks that had a non-zero gradient
   };
 
   std::vector<bool> lazy_;  // per param group

@@ -39,6 +39,32 @@ TEST(RowAdam, DenseGroupMatchesTorchAdam) {
   EXPECT_EQ(ours.rows_updated_last_step(), rows);
 }
 
+// Grid regions no ray reached: a dense group skips the chunks that never had
+// a gradient, which must not change anything (their update is exactly zero).
+TEST(RowAdam, DenseGroupSkipsNeverTouchedChunksExactly) {
+  const int64_t rows = 5000, width = 4;
+  auto a = torch::randn({rows, width}, torch::kFloat64).set_requires_grad(true);
+  const auto start = a.detach().clone();
+  auto b = a.detach().clone().set_requires_grad(true);
+  torch::optim::Adam ref({b}, torch::optim::AdamOptions(0.05));
+  RowAdam ours({RowAdamGroup{{a}, 0.05, false}});
+  for (int s = 0; s < 10; ++s) {
+    // Rows [0, 1000) in the first steps, rows [3000, 5000) later; rows
+    // [1000, 3000) never.
+    auto g = torch::zeros({rows, width}, torch::kFloat64);
+    const auto rows_hit = s < 5 ? g.slice(0, 0, 1000) : g.slice(0, 3000, rows);
+    rows_hit.copy_(step_gradient(s, rows_hit.size(0), width, false, torch::kFloat64));
+    a.mutable_grad() = g.clone();
+    b.mutable_grad() = g.clone();
+    ours.step();
+    ref.step();
+  }
+  EXPECT_TRUE(torch::allclose(a, b, 1e-12, 1e-12)) << (a - b).abs().max().item<double>();
+  EXPECT_TRUE(torch::equal(a.detach().slice(0, 1024, 2816), start.slice(0, 1024, 2816)));
+  EXPECT_LT(ours.rows_updated_last_step(), rows);
+  EXPECT_GT(ours.rows_updated_last_step(), 3000);
+}
+
 TEST(RowAdam, LazyRowFollowsAdamOverItsOwnSteps) {
   const int64_t rows = 30, width = 4;
   auto a = torch::randn({rows, width}, torch::kFloat64).set_requires_grad(true);
