@@ -27,6 +27,8 @@ namespace higs::grid_query_detail {
 namespace {
 
 constexpr int64_t kPointGrain = 256;
+// Points whose feature rows are prefetched together in the forward.
+constexpr int64_t kPrefetchGroup = 8;
 
 template <typename T>
 struct LevelView {
@@ -170,28 +172,49 @@ void forward_typed(const QueryLayout& layout, const T* pts, int64_t n_points,
     lo[a] = static_cast<T>(layout.bounds_min[a]);
     hi[a] = static_cast<T>(layout.bounds_max[a]);
   }
+  const size_t L = views.size();
   at::parallel_for(0, n_points, kPointGrain, [&](int64_t begin, int64_t end) {
-    Cell<T> cell;
-    for (int64_t n = begin; n < end; ++n) {
-      const T* p = pts + 3 * n;
-      T* o = out + n * D;
-      const bool inside = inside_bounds(p, lo, hi);
-      for (size_t l = 0; l < views.size(); ++l) {
-        const LevelView<T>& v = views[l];
-        T* ol = o + v.offset;
-        int32_t* rows = rec_rows[l] ? rec_rows[l] + 8 * n : nullptr;
-        if (!inside || !v.enabled) {
-          std::fill(ol, ol + v.dim, T(0));
-          if (rows) std::fill(rows, rows + 8, int32_t{-1});
-          continue;
-        }
-        locate(p, v, cell);
-        with_width(v.dim, [&](auto width) { blend_cell<decltype(width)::value>(cell, v.features, v.dim, ol); });
-        if (rows) {
-          T* ws = rec_w[l] + 8 * n;
+    // Points go in groups: all cells of a group are located and their
+    // feature rows prefetched before any is blended, so the row loads of
+    // several points (cache misses on a fine level of megabytes) overlap
+    // instead of waiting one after another. Same arithmetic per point.
+    std::vector<Cell<T>> cells(kPrefetchGroup * L);
+    bool inside[kPrefetchGroup];
+    for (int64_t g0 = begin; g0 < end; g0 += kPrefetchGroup) {
+      const int64_t g1 = std::min(end, g0 + kPrefetchGroup);
+      for (int64_t n = g0; n < g1; ++n) {
+        const T* p = pts + 3 * n;
+        inside[n - g0] = inside_bounds(p, lo, hi);
+        if (!inside[n - g0]) continue;
+        for (size_t l = 0; l < L; ++l) {
+          const LevelView<T>& v = views[l];
+          if (!v.enabled) continue;
+          Cell<T>& cell = cells[size_t(n - g0) * L + l];
+          locate(p, v, cell);
           for (int k = 0; k < 8; ++k) {
-            rows[k] = static_cast<int32_t>(cell.row[k]);
-            ws[k] = corner_weight(cell, k);
+            if (cell.row[k] >= 0) __builtin_prefetch(v.features + cell.row[k] * v.dim);
+          }
+        }
+      }
+      for (int64_t n = g0; n < g1; ++n) {
+        T* o = out + n * D;
+        for (size_t l = 0; l < L; ++l) {
+          const LevelView<T>& v = views[l];
+          T* ol = o + v.offset;
+          int32_t* rows = rec_rows[l] ? rec_rows[l] + 8 * n : nullptr;
+          if (!inside[n - g0] || !v.enabled) {
+            std::fill(ol, ol + v.dim, T(0));
+            if (rows) std::fill(rows, rows + 8, int32_t{-1});
+            continue;
+          }
+          const Cell<T>& cell = cells[size_t(n - g0) * L + l];
+          with_width(v.dim, [&](auto width) { blend_cell<decltype(width)::value>(cell, v.features, v.dim, ol); });
+          if (rows) {
+            T* ws = rec_w[l] + 8 * n;
+            for (int k = 0; k < 8; ++k) {
+              rows[k] = static_cast<int32_t>(cell.row[k]);
+              ws[k] = corner_weight(cell, k);
+            }
           }
         }
       }
@@ -214,45 +237,64 @@ void backward_points_and_records(const QueryLayout& layout, const T* pts, int64_
     lo[a] = static_cast<T>(layout.bounds_min[a]);
     hi[a] = static_cast<T>(layout.bounds_max[a]);
   }
+  const size_t L = views.size();
   at::parallel_for(0, n_points, kPointGrain, [&](int64_t begin, int64_t end) {
-    Cell<T> cell;
-    for (int64_t n = begin; n < end; ++n) {
-      const T* p = pts + 3 * n;
-      const bool inside = inside_bounds(p, lo, hi);
-      T gp[3] = {0, 0, 0};
-      for (size_t l = 0; l < views.size(); ++l) {
-        const LevelView<T>& v = views[l];
-        int32_t* rows = rec_rows[l] ? rec_rows[l] + 8 * n : nullptr;
-        if (!inside || !v.enabled) {
-          if (rows) std::fill(rows, rows + 8, int32_t{-1});
-          continue;
-        }
-        locate(p, v, cell);
-        if (rows) {
-          T* ws = rec_w[l] + 8 * n;
-          for (int k = 0; k < 8; ++k) {
-            rows[k] = static_cast<int32_t>(cell.row[k]);
-            ws[k] = corner_weight(cell, k);
+    // Grouped like the forward: locate a group's cells and prefetch the
+    // feature rows the point gradient reads, then compute.
+    std::vector<Cell<T>> cells(kPrefetchGroup * L);
+    bool inside[kPrefetchGroup];
+    for (int64_t g0 = begin; g0 < end; g0 += kPrefetchGroup) {
+      const int64_t g1 = std::min(end, g0 + kPrefetchGroup);
+      for (int64_t n = g0; n < g1; ++n) {
+        const T* p = pts + 3 * n;
+        inside[n - g0] = inside_bounds(p, lo, hi);
+        if (!inside[n - g0]) continue;
+        for (size_t l = 0; l < L; ++l) {
+          const LevelView<T>& v = views[l];
+          if (!v.enabled) continue;
+          Cell<T>& cell = cells[size_t(n - g0) * L + l];
+          locate(p, v, cell);
+          for (int k = 0; grad_points && k < 8; ++k) {
+            if (cell.row[k] >= 0) __builtin_prefetch(v.features + cell.row[k] * v.dim);
           }
         }
-        if (!grad_points) continue;
-        const T* g = grad_out + n * D + v.offset;
-        T gl[3] = {0, 0, 0};
-        for (int k = 0; k < 8; ++k) {
-          if (cell.row[k] < 0) continue;
-          const T* f = v.features + cell.row[k] * v.dim;
-          T dot = 0;
-          with_width(v.dim, [&](auto width) { dot = dot_row<decltype(width)::value>(g, f, v.dim); });
-          const int bx = (k >> 2) & 1, by = (k >> 1) & 1, bz = k & 1;
-          // d w_k / d t_x = (+1 or -1) * w_y * w_z, and likewise for y, z.
-          gl[0] += (bx ? dot : -dot) * cell.w[by][1] * cell.w[bz][2];
-          gl[1] += (by ? dot : -dot) * cell.w[bx][0] * cell.w[bz][2];
-          gl[2] += (bz ? dot : -dot) * cell.w[bx][0] * cell.w[by][1];
-        }
-        for (int a = 0; a < 3; ++a) gp[a] += gl[a] / v.voxel;
       }
-      if (grad_points) {
-        for (int a = 0; a < 3; ++a) grad_points[3 * n + a] = gp[a];
+      for (int64_t n = g0; n < g1; ++n) {
+        T gp[3] = {0, 0, 0};
+        for (size_t l = 0; l < L; ++l) {
+          const LevelView<T>& v = views[l];
+          int32_t* rows = rec_rows[l] ? rec_rows[l] + 8 * n : nullptr;
+          if (!inside[n - g0] || !v.enabled) {
+            if (rows) std::fill(rows, rows + 8, int32_t{-1});
+            continue;
+          }
+          const Cell<T>& cell = cells[size_t(n - g0) * L + l];
+          if (rows) {
+            T* ws = rec_w[l] + 8 * n;
+            for (int k = 0; k < 8; ++k) {
+              rows[k] = static_cast<int32_t>(cell.row[k]);
+              ws[k] = corner_weight(cell, k);
+            }
+          }
+          if (!grad_points) continue;
+          const T* g = grad_out + n * D + v.offset;
+          T gl[3] = {0, 0, 0};
+          for (int k = 0; k < 8; ++k) {
+            if (cell.row[k] < 0) continue;
+            const T* f = v.features + cell.row[k] * v.dim;
+            T dot = 0;
+            with_width(v.dim, [&](auto width) { dot = dot_row<decltype(width)::value>(g, f, v.dim); });
+            const int bx = (k >> 2) & 1, by = (k >> 1) & 1, bz = k & 1;
+            // d w_k / d t_x = (+1 or -1) * w_y * w_z, and likewise for y, z.
+            gl[0] += (bx ? dot : -dot) * cell.w[by][1] * cell.w[bz][2];
+            gl[1] += (by ? dot : -dot) * cell.w[bx][0] * cell.w[bz][2];
+            gl[2] += (bz ? dot : -dot) * cell.w[bx][0] * cell.w[by][1];
+          }
+          for (int a = 0; a < 3; ++a) gp[a] += gl[a] / v.voxel;
+        }
+        if (grad_points) {
+          for (int a = 0; a < 3; ++a) grad_points[3 * n + a] = gp[a];
+        }
       }
     }
   });
