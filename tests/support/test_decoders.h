@@ -2,6 +2,8 @@
 #pragma once
 #include <torch/types.h>
 
+#include <string>
+
 #include "models/decoders/sdf_decoder.h"
 
 namespace higs::test {
@@ -26,6 +28,20 @@ inline SdfDecoder mean_decoder(int input_dim = 8) {
   l1->weight.copy_(torch::cat({torch::ones({1, input_dim}), -torch::ones({1, input_dim})}, 1) *
                    (0.5 / input_dim));
   l1->bias.zero_();
+  return d;
+}
+
+// A randomly initialised SdfDecoder of the given shape (softplus beta 10) in
+// `dtype`, its parameters frozen (no gradient) when `frozen`.
+inline SdfDecoder random_sdf_decoder(int hidden_layers, const std::string& activation, torch::Dtype dtype,
+                                     bool frozen) {
+  SdfDecoderConfig c;
+  c.hidden_layers = hidden_layers;
+  c.activation = activation;
+  c.softplus_beta = 10.0;
+  SdfDecoder d(c);
+  d->to(dtype);
+  for (auto& p : d->parameters()) p.set_requires_grad(!frozen);
   return d;
 }
 

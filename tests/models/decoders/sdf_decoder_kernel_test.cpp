@@ -7,18 +7,13 @@
 #include <gtest/gtest.h>
 
 #include "models/decoders/sdf_decoder.h"
+#include "support/test_decoders.h"
 
 namespace higs {
 namespace {
 
 SdfDecoder make_decoder(int hidden_layers, const std::string& activation, torch::Dtype dtype) {
-  SdfDecoderConfig c;
-  c.hidden_layers = hidden_layers;
-  c.activation = activation;
-  c.softplus_beta = 10.0;
-  SdfDecoder d(c);
-  d->to(dtype);
-  return d;
+  return test::random_sdf_decoder(hidden_layers, activation, dtype, false);
 }
 
 // Layer by layer through autograd: h and dh/df.

@@ -8,19 +8,13 @@
 
 #include "core/grid/hierarchical_grid.h"
 #include "models/decoders/sdf_decoder.h"
+#include "support/test_decoders.h"
 
 namespace higs {
 namespace {
 
 SdfDecoder frozen_decoder(int hidden_layers, const std::string& activation, torch::Dtype dtype) {
-  SdfDecoderConfig c;
-  c.hidden_layers = hidden_layers;
-  c.activation = activation;
-  c.softplus_beta = 10.0;
-  SdfDecoder d(c);
-  d->to(dtype);
-  for (auto& p : d->parameters()) p.set_requires_grad(false);
-  return d;
+  return test::random_sdf_decoder(hidden_layers, activation, dtype, true);
 }
 
 // Features spread so that the decoded distances fall in every regime of the

@@ -161,6 +161,32 @@ inline void with_width(int64_t dim, Fn&& fn) {
   }
 }
 
+// Cells of points [g0, g1) (at most kPrefetchGroup) on every enabled level,
+// point-major in `cells`, and whether each point is inside the bounds. With
+// Prefetch, their feature rows are prefetched: the loads of several points
+// (cache misses on a fine level of megabytes) then overlap instead of
+// waiting one after another.
+template <bool Prefetch, typename T>
+inline __attribute__((always_inline)) void locate_group(const T* pts, int64_t g0, int64_t g1, const T* lo,
+                                                        const T* hi, const std::vector<LevelView<T>>& views,
+                                                        Cell<T>* cells, bool* inside) {
+  const size_t L = views.size();
+  for (int64_t n = g0; n < g1; ++n) {
+    const T* p = pts + 3 * n;
+    inside[n - g0] = inside_bounds(p, lo, hi);
+    if (!inside[n - g0]) continue;
+    for (size_t l = 0; l < L; ++l) {
+      const LevelView<T>& v = views[l];
+      if (!v.enabled) continue;
+      Cell<T>& cell = cells[size_t(n - g0) * L + l];
+      locate(p, v, cell);
+      for (int k = 0; Prefetch && k < 8; ++k) {
+        if (cell.row[k] >= 0) __builtin_prefetch(v.features + cell.row[k] * v.dim);
+      }
+    }
+  }
+}
+
 // rec_rows[l] / rec_w[l]: corner records of level l (nullptr = not recorded).
 template <typename T>
 void forward_typed(const QueryLayout& layout, const T* pts, int64_t n_points,
@@ -174,28 +200,13 @@ void forward_typed(const QueryLayout& layout, const T* pts, int64_t n_points,
   }
   const size_t L = views.size();
   at::parallel_for(0, n_points, kPointGrain, [&](int64_t begin, int64_t end) {
-    // Points go in groups: all cells of a group are located and their
-    // feature rows prefetched before any is blended, so the row loads of
-    // several points (cache misses on a fine level of megabytes) overlap
-    // instead of waiting one after another. Same arithmetic per point.
+    // Points go in groups (locate_group): all cells of a group are located
+    // and their rows prefetched before any is blended. Same arithmetic per point.
     std::vector<Cell<T>> cells(kPrefetchGroup * L);
     bool inside[kPrefetchGroup];
     for (int64_t g0 = begin; g0 < end; g0 += kPrefetchGroup) {
       const int64_t g1 = std::min(end, g0 + kPrefetchGroup);
-      for (int64_t n = g0; n < g1; ++n) {
-        const T* p = pts + 3 * n;
-        inside[n - g0] = inside_bounds(p, lo, hi);
-        if (!inside[n - g0]) continue;
-        for (size_t l = 0; l < L; ++l) {
-          const LevelView<T>& v = views[l];
-          if (!v.enabled) continue;
-          Cell<T>& cell = cells[size_t(n - g0) * L + l];
-          locate(p, v, cell);
-          for (int k = 0; k < 8; ++k) {
-            if (cell.row[k] >= 0) __builtin_prefetch(v.features + cell.row[k] * v.dim);
-          }
-        }
-      }
+      locate_group<true>(pts, g0, g1, lo, hi, views, cells.data(), inside);
       for (int64_t n = g0; n < g1; ++n) {
         T* o = out + n * D;
         for (size_t l = 0; l < L; ++l) {
@@ -245,19 +256,10 @@ void backward_points_and_records(const QueryLayout& layout, const T* pts, int64_
     bool inside[kPrefetchGroup];
     for (int64_t g0 = begin; g0 < end; g0 += kPrefetchGroup) {
       const int64_t g1 = std::min(end, g0 + kPrefetchGroup);
-      for (int64_t n = g0; n < g1; ++n) {
-        const T* p = pts + 3 * n;
-        inside[n - g0] = inside_bounds(p, lo, hi);
-        if (!inside[n - g0]) continue;
-        for (size_t l = 0; l < L; ++l) {
-          const LevelView<T>& v = views[l];
-          if (!v.enabled) continue;
-          Cell<T>& cell = cells[size_t(n - g0) * L + l];
-          locate(p, v, cell);
-          for (int k = 0; grad_points && k < 8; ++k) {
-            if (cell.row[k] >= 0) __builtin_prefetch(v.features + cell.row[k] * v.dim);
-          }
-        }
+      if (grad_points) {
+        locate_group<true>(pts, g0, g1, lo, hi, views, cells.data(), inside);
+      } else {
+        locate_group<false>(pts, g0, g1, lo, hi, views, cells.data(), inside);
       }
       for (int64_t n = g0; n < g1; ++n) {
         T gp[3] = {0, 0, 0};
