@@ -123,8 +123,10 @@ HIGS_FORCE_INLINE void decode_block_generic(const MlpView<T>& mlp, const T* x, i
 // both passes. The generic loop runs the same arithmetic with run-time sizes
 // about 4x slower (its accumulators go through memory, chain after chain).
 // (Always inlined, so no vector crosses a call: -Wpsabi's ABI note does not apply.)
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
+#endif
 typedef float F32x8 __attribute__((vector_size(32)));
 
 HIGS_FORCE_INLINE F32x8 load8(const float* p) {
@@ -171,7 +173,9 @@ HIGS_FORCE_INLINE void decode_block_relu_f32(const MlpView<float>& mlp, const fl
     }
   }
 }
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 template <typename T>
 HIGS_FORCE_INLINE void decode_block(const MlpView<T>& mlp, const T* x, int64_t din, int64_t begin, int64_t end,

@@ -1,6 +1,7 @@
 #include "slam/sdf/fused_sdf_cost.h"
 
 #include <ATen/Parallel.h>
+#include <torch/csrc/autograd/custom_function.h>
 
 #include <algorithm>
 #include <cmath>
