@@ -24,6 +24,7 @@
 #include "cli/common/weights.h"
 #include "core/data/synth_dataset.h"
 #include "models/grounding/free_grounding.h"
+#include "models/grounding/grounding_tally.h"
 #include "slam/mapping/sdf_map_run.h"
 #include "slam/semantics/feature_lifting.h"
 #include "slam/semantics/vl_encoder_init.h"
@@ -33,23 +34,6 @@ namespace {
 struct Query {
   std::string text, type;
   int target = -1;
-};
-
-struct Tally {
-  int n = 0, hit25 = 0, hit50 = 0;
-  double iou_sum = 0;
-  void add(double iou) {
-    ++n;
-    hit25 += iou >= 0.25;
-    hit50 += iou >= 0.5;
-    iou_sum += iou;
-  }
-  higs::Json to_json() const {
-    return {{"queries", n},
-            {"acc25", n ? double(hit25) / n : 0.0},
-            {"acc50", n ? double(hit50) / n : 0.0},
-            {"mean_iou", n ? iou_sum / n : 0.0}};
-  }
 };
 
 std::vector<Query> room_queries(const higs::SynthDataset& ds) {
@@ -98,7 +82,7 @@ int main(int argc, char** argv) {
         load_vl_encoders(std::filesystem::path(cli::default_weights_path("vl_decoder.pt")).parent_path().string(), 2);
     const synth::SemanticTable table;
     const FreeGroundingConfig gc;
-    std::map<std::string, std::map<std::string, Tally>> tally;  // input -> type -> tally
+    std::map<std::string, std::map<std::string, higs::GroundingTally>> tally;  // input -> type -> tally
     double raw_mb = 0, ours_mb = 0, joint_s = 0, sdf_only_s = 0;
     Json rooms = Json::array();
     for (uint64_t seed : seeds) {
@@ -145,7 +129,7 @@ int main(int argc, char** argv) {
       // Unit features once per input; one matrix-vector product per query.
       const auto unit = [](const torch::Tensor& f) { return f / f.norm(2, 1, true).clamp_min(1e-8); };
       const torch::Tensor raw_unit = unit(raw_features), our_unit = unit(our_features);
-      std::map<std::string, std::map<std::string, Tally>> room_tally;
+      std::map<std::string, std::map<std::string, higs::GroundingTally>> room_tally;
       for (const auto& q : queries) {
         const torch::Tensor text = table.text_embedding(q.text);
         const ObjectBox& gt = *boxes.at(q.target);
@@ -180,9 +164,9 @@ int main(int argc, char** argv) {
     Json results;
     for (const char* input : {"raw", "ours"}) {
       for (const char* type : {"category", "category+colour", "spatial", "all"}) {
-        const Tally& t = tally[input][type];
-        std::printf("%-6s %-17s %8d %8.3f %8.3f %10.2f\n", input, type, t.n, t.n ? double(t.hit25) / t.n : 0.0,
-                    t.n ? double(t.hit50) / t.n : 0.0, (std::string(input) == "raw" ? raw_mb : ours_mb) / nr);
+        const higs::GroundingTally& t = tally[input][type];
+        std::printf("%-6s %-17s %8d %8.3f %8.3f %10.2f\n", input, type, t.n, t.acc25(),
+                    t.acc50(), (std::string(input) == "raw" ? raw_mb : ours_mb) / nr);
         results[input][type] = t.to_json();
       }
     }

@@ -50,6 +50,13 @@ SdfDecoderImpl::SdfDecoderImpl(SdfDecoderConfig config) : config_(std::move(conf
   }
 }
 
+bool SdfDecoderImpl::frozen() const {
+  for (const torch::Tensor& p : parameters()) {
+    if (p.requires_grad()) return false;
+  }
+  return true;
+}
+
 SdfMlpLayers SdfDecoderImpl::mlp_layers() const {
   SdfMlpLayers m;
   for (const torch::nn::Linear& lin : layers_) {
@@ -69,14 +76,8 @@ torch::Tensor SdfDecoderImpl::forward(const torch::Tensor& features) {
   const bool same_kind = features.device().is_cpu() && w0.device().is_cpu() &&
                          features.scalar_type() == w0.scalar_type() &&
                          (features.scalar_type() == torch::kFloat32 || features.scalar_type() == torch::kFloat64);
-  if (same_kind) {
-    bool records = torch::GradMode::is_enabled() && features.requires_grad();
-    for (const torch::nn::Linear& lin : layers_) {
-      records = records || (torch::GradMode::is_enabled() &&
-                            (lin->weight.requires_grad() || lin->bias.requires_grad()));
-    }
-    if (!records) return decode_sdf_mlp(features, mlp_layers(), false).sdf;
-  }
+  const bool builds_graph = torch::GradMode::is_enabled() && (features.requires_grad() || !frozen());
+  if (same_kind && !builds_graph) return decode_sdf_mlp(features, mlp_layers(), false).sdf;
   torch::Tensor x = features;
   for (size_t i = 0; i < layers_.size(); ++i) {
     x = layers_[i]->forward(x);

@@ -37,6 +37,9 @@ class SdfDecoderImpl : public torch::nn::Module {
   // sdf_decoder_kernel.h instead of the layer-by-layer ops.
   torch::Tensor forward(const torch::Tensor& features);
 
+  // True when no parameter requires a gradient (mapping freezes the decoder).
+  bool frozen() const;
+
   // The layers for decode_sdf_mlp (sdf_decoder_kernel.h).
   SdfMlpLayers mlp_layers() const;
 

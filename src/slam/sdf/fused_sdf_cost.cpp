@@ -119,12 +119,7 @@ class FusedSdfCostFunction : public torch::autograd::Function<FusedSdfCostFuncti
 
 }  // namespace
 
-bool decoder_is_frozen(const SdfDecoderImpl& decoder) {
-  for (const torch::Tensor& p : decoder.parameters()) {
-    if (p.requires_grad()) return false;
-  }
-  return true;
-}
+bool decoder_is_frozen(const SdfDecoderImpl& decoder) { return decoder.frozen(); }
 
 SdfLossTerms fused_sdf_cost(const torch::Tensor& features, const torch::Tensor& bound,
                             const SdfDecoderImpl& decoder, const SdfLossConfig& config) {

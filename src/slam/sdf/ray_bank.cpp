@@ -3,7 +3,6 @@
 #include <random>
 #include <vector>
 
-
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
 
@@ -28,9 +27,6 @@ torch::Tensor random_subset(int64_t n, int64_t k, uint64_t seed) {
   }
   return idx;
 }
-
-}  // namespace
-namespace {
 
 // depth [H,W] -> (dirs [N,3] with z = 1, depth [N]) of the valid pixels.
 std::pair<torch::Tensor, torch::Tensor> rgbd_rays(const Frame& f, double lo, double hi) {

@@ -7,17 +7,6 @@
 
 namespace higs {
 
-void GroundingTally::add(double iou) {
-  ++n;
-  hit25 += iou >= 0.25;
-  hit50 += iou >= 0.5;
-  iou_sum += iou;
-}
-
-Json GroundingTally::to_json() const {
-  return {{"queries", n}, {"acc25", acc25()}, {"acc50", acc50()}, {"mean_iou", n ? iou_sum / n : 0.0}};
-}
-
 Json GroundingEvaluation::to_json() const {
   Json j = {{"all", all.to_json()}, {"ms_per_query", ms_per_query}};
   for (const auto& [r, t] : by_relation) j["by_relation"][r] = t.to_json();

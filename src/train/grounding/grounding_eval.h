@@ -10,18 +10,10 @@
 
 #include "core/base/config.h"
 #include "models/grounding/grounding_net.h"
+#include "models/grounding/grounding_tally.h"
 #include "train/grounding/grounding_rooms.h"
 
 namespace higs {
-
-struct GroundingTally {
-  int n = 0, hit25 = 0, hit50 = 0;
-  double iou_sum = 0;
-  void add(double iou);
-  double acc25() const { return n ? double(hit25) / n : 0.0; }
-  double acc50() const { return n ? double(hit50) / n : 0.0; }
-  Json to_json() const;  // {"queries", "acc25", "acc50", "mean_iou"}
-};
 
 struct GroundingEvaluation {
   GroundingTally all;
