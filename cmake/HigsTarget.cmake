@@ -80,9 +80,48 @@ function(higs_add_library name)
   higs_target_defaults(${name})
 endfunction()
 
+# Memory allocator of the executables. Tensor work frees and re-allocates
+# buffers of tens to hundreds of MB (a 64-d sparse level queried at 200k
+# points returns 100 MB); glibc maps every block above 32 MiB afresh, and
+# each new page then costs a fault and a zeroing (expensive on virtual
+# machines). jemalloc, configured in cmake/jemalloc_conf.c to keep freed
+# extents of any size, reuses them (PyTorch's CPU performance guide
+# recommends jemalloc or tcmalloc). Measured in bench_query (2 threads):
+# sparse forward 1.2 -> 9.2 Mpts/s, the whole benchmark 54 s -> 17 s, with
+# mapping and meshing unchanged. tcmalloc gave the same query speed-up but
+# slowed the k-d tree searches of the mesh evaluation by half. Sanitizer
+# builds keep the system allocator (ASan replaces malloc itself).
+set(HIGS_ALLOCATOR "jemalloc" CACHE STRING "Allocator of the executables: jemalloc or system")
+set_property(CACHE HIGS_ALLOCATOR PROPERTY STRINGS jemalloc system)
+set(HIGS_USE_JEMALLOC OFF)
+if(HIGS_ALLOCATOR STREQUAL "jemalloc" AND NOT HIGS_SANITIZE AND NOT HIGS_FUZZ)
+  find_package(PkgConfig QUIET)
+  if(PKG_CONFIG_FOUND)
+    pkg_check_modules(JEMALLOC QUIET IMPORTED_TARGET jemalloc)
+  endif()
+  if(JEMALLOC_FOUND)
+    set(HIGS_USE_JEMALLOC ON)
+  else()
+    message(WARNING "HIGS_ALLOCATOR=jemalloc but jemalloc was not found "
+      "(Debian: libjemalloc-dev); the executables use the system allocator")
+  endif()
+elseif(NOT HIGS_ALLOCATOR MATCHES "^(jemalloc|system)$")
+  message(FATAL_ERROR "HIGS_ALLOCATOR must be jemalloc or system, not '${HIGS_ALLOCATOR}'")
+endif()
+
 # An executable built into build/bin: higs_add_executable(name SOURCES ... PLAIN ...)
 function(higs_add_executable name)
   add_executable(${name})
   higs_target_sources(${name} ${ARGN})
   higs_target_defaults(${name})
+  if(HIGS_USE_JEMALLOC)
+    # Linked first-hand so that it replaces malloc process-wide; the options
+    # are compiled into each executable (jemalloc reads them at start-up).
+    target_sources(${name} PRIVATE ${CMAKE_SOURCE_DIR}/cmake/jemalloc_conf.c)
+    set_source_files_properties(${CMAKE_SOURCE_DIR}/cmake/jemalloc_conf.c TARGET_DIRECTORY ${name}
+      PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
+    target_link_options(${name} PRIVATE "LINKER:--no-as-needed")
+    target_link_libraries(${name} PRIVATE PkgConfig::JEMALLOC)
+    target_compile_definitions(${name} PRIVATE HIGS_LINKED_JEMALLOC=1)
+  endif()
 endfunction()

@@ -6,7 +6,8 @@ cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake ninja-build ccache git pkg-config
   libtorch-dev libeigen3-dev libopencv-dev libpcl-dev nlohmann-json3-dev
-  libspdlog-dev libcli11-dev libgtest-dev libopenblas0-pthread python3-torch zlib1g-dev libgloo-dev python3-scipy)
+  libspdlog-dev libcli11-dev libgtest-dev libopenblas0-pthread python3-torch zlib1g-dev libgloo-dev python3-scipy
+  libjemalloc-dev)
 
 missing=()
 for p in "${packages[@]}"; do

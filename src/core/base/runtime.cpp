@@ -2,6 +2,7 @@
 
 #include <ATen/Parallel.h>
 
+#include <dlfcn.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -12,6 +13,13 @@
 #endif
 
 namespace higs {
+
+const char* allocator_name() {
+  // Symbols only these allocators export; the C library has neither.
+  if (dlsym(RTLD_DEFAULT, "mallctl") != nullptr) return "jemalloc";
+  if (dlsym(RTLD_DEFAULT, "tc_version") != nullptr) return "tcmalloc";
+  return "system";
+}
 
 bool configure_allocator() {
 #if defined(__GLIBC__)

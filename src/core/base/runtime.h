@@ -8,10 +8,16 @@
 // tests, that kernel work took two thirds of the run time (sys time about
 // equal to user time). Raising both thresholds keeps freed tensor buffers in
 // the heap for reuse; blocks above 32 MiB (glibc's ceiling for the
-// threshold) are still mapped per allocation.
+// threshold) are still mapped per allocation. The project's executables
+// therefore link jemalloc by default (CMake HIGS_ALLOCATOR), configured to
+// keep freed extents of any size; the glibc settings then do nothing.
 #pragma once
 
 namespace higs {
+
+// The allocator serving malloc in this process (linked or preloaded):
+// "jemalloc", "tcmalloc" or "system".
+const char* allocator_name();
 
 // Applies the allocator settings above (idempotent). Returns false when the
 // C library rejected them (non-glibc builds do nothing and return false).

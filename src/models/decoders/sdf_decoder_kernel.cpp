@@ -139,6 +139,28 @@ HIGS_FORCE_INLINE float sum8(F32x8 v) {
   return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
 }
 
+// Lane sums of eight vectors at once, [sum8(v[0]), ..., sum8(v[7])], in
+// sum8's order (so bit-identical to it): pairwise adds of even and odd lanes
+// (one shuffle each), three rounds, instead of eight separate reductions.
+// (__builtin_shufflevector: GCC >= 12 and Clang. Vectors pass by reference:
+// no vector crosses a call boundary by value.)
+HIGS_FORCE_INLINE void pair_sums(const F32x8& a, const F32x8& b, F32x8& out) {
+  // [a0+a1, a2+a3, b0+b1, b2+b3 | a4+a5, a6+a7, b4+b5, b6+b7]
+  out = __builtin_shufflevector(a, b, 0, 2, 8, 10, 4, 6, 12, 14) +
+        __builtin_shufflevector(a, b, 1, 3, 9, 11, 5, 7, 13, 15);
+}
+
+HIGS_FORCE_INLINE void sum8x8(const F32x8* v, float* out) {
+  F32x8 p[4], q0, q1;
+  for (int i = 0; i < 4; ++i) pair_sums(v[2 * i], v[2 * i + 1], p[i]);
+  pair_sums(p[0], p[1], q0);
+  pair_sums(p[2], p[3], q1);
+  // q0 = [s0 s1 s2 s3 | t0 t1 t2 t3] with sum8(v[i]) = s_i + t_i; q1 likewise for v[4..7].
+  const F32x8 s = __builtin_shufflevector(q0, q1, 0, 1, 2, 3, 8, 9, 10, 11) +
+                  __builtin_shufflevector(q0, q1, 4, 5, 6, 7, 12, 13, 14, 15);
+  std::memcpy(out, &s, sizeof(s));
+}
+
 template <int DIN, int H>
 HIGS_FORCE_INLINE void decode_block_relu_f32(const MlpView<float>& mlp, const float* x, int64_t begin,
                                              int64_t end, float* sdf, float* grad) {
@@ -166,10 +188,20 @@ HIGS_FORCE_INLINE void decode_block_relu_f32(const MlpView<float>& mlp, const fl
     F32x8 g[NB];
     for (int b = 0; b < NB; ++b) g[b] = z[b] > zero ? out_w[b] : zero;
     float* gn = grad + n * DIN;
-    for (int i = 0; i < DIN; ++i) {
-      F32x8 acc = zero;
-      for (int b = 0; b < NB; ++b) acc += g[b] * load8(wt + i * H + 8 * b);
-      gn[i] = sum8(acc);
+    if constexpr (DIN == 8) {
+      // Eight accumulators, summed across lanes together (sum8x8).
+      F32x8 acc[8];
+      for (int i = 0; i < 8; ++i) {
+        acc[i] = zero;
+        for (int b = 0; b < NB; ++b) acc[i] += g[b] * load8(wt + i * H + 8 * b);
+      }
+      sum8x8(acc, gn);
+    } else {
+      for (int i = 0; i < DIN; ++i) {
+        F32x8 acc = zero;
+        for (int b = 0; b < NB; ++b) acc += g[b] * load8(wt + i * H + 8 * b);
+        gn[i] = sum8(acc);
+      }
     }
   }
 }

@@ -52,8 +52,11 @@ struct SdfSamples {
 };
 
 // Samples rays_per_frame rays of every frame in `frames` ([B] int64 bank
-// indices; frames without rays are skipped) in one set of tensor ops.
-// Randomness comes from `generator` (a CPU generator; undefined = torch's default).
+// indices; frames without rays are skipped): three random draws (ray choice,
+// near-surface offsets, stratified jitter), then one parallel pass over the
+// rays. Randomness comes from `generator` (a CPU generator; undefined =
+// torch's default); for a given generator state the samples do not depend
+// on the thread count.
 SdfSamples sample_sdf_rays(const RayBank& bank, const torch::Tensor& frames,
                            const SdfSamplingConfig& config,
                            c10::optional<at::Generator> generator = c10::nullopt);

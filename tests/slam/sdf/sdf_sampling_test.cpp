@@ -1,6 +1,11 @@
 // Ray sampling on a synthetic plane: shapes, sample kinds, depth ranges and
 // the "ray" bound b = (D - z) |dir|.
+#include <ATen/CPUGeneratorImpl.h>
+#include <ATen/Parallel.h>
 #include <gtest/gtest.h>
+
+#include <utility>
+#include <vector>
 
 #include "core/sensor/camera.h"
 #include "core/sensor/frame.h"
@@ -71,6 +76,106 @@ TEST(SdfSampling, ShapesKindsAndBoundsOnAPlane) {
   const auto bin = torch::arange(19, torch::kFloat32).unsqueeze(0);
   EXPECT_TRUE((zs >= c.min_depth_m + bin * len - 1e-4).all().item<bool>());
   EXPECT_TRUE((zs <= c.min_depth_m + (bin + 1) * len + 1e-4).all().item<bool>());
+}
+
+// The sampler as batched tensor ops (the implementation before the one-pass
+// loop): same random draws in the same order, so the same samples (bounds to
+// the last bit of |dir|).
+SdfSamples reference_samples(const RayBank& bank, const torch::Tensor& frames_in,
+                             const SdfSamplingConfig& c, at::Generator gen) {
+  const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
+  SdfSamples out;
+  out.samples_per_ray = c.samples_per_ray();
+  // Frames without a valid ray cannot be sampled.
+  const auto counts_all = bank.frame_count().index_select(0, frames_in);
+  const auto frames = frames_in.index_select(0, (counts_all > 0).nonzero().squeeze(1));
+  const int64_t n = c.rays_per_frame;
+  const int64_t rays = frames.size(0) * n;
+  out.num_rays = rays;
+
+  // Ray choice, uniform over each frame's valid rays (with replacement).
+  const auto ray_frame = frames.repeat_interleave(n);                      // [Rb]
+  const auto count = bank.frame_count().index_select(0, ray_frame);        // [Rb]
+  const auto offset = bank.frame_offset().index_select(0, ray_frame);      // [Rb]
+  auto u = at::rand({rays}, gen, torch::TensorOptions().dtype(torch::kFloat64));
+  auto pick = (u * count.to(torch::kFloat64)).to(torch::kInt64);
+  pick = torch::minimum(pick, count - 1) + offset;
+  const auto dir = bank.dirs().index_select(0, pick);   // [Rb,3]
+  const auto D = bank.depth().index_select(0, pick);    // [Rb]
+  const auto lo = static_cast<float>(c.min_depth_m);
+  const auto far = (D + static_cast<float>(c.dist_behind_surface_m)).unsqueeze(1);  // [Rb,1]
+
+  // Depths along the ray: surface, near-surface, stratified.
+  std::vector<torch::Tensor> z_parts;
+  if (c.surface_samples > 0) {
+    z_parts.push_back(D.unsqueeze(1));
+    if (c.surface_samples > 1) {
+      auto z = D.unsqueeze(1) + static_cast<float>(c.surface_sigma_m) *
+                                    at::randn({rays, c.surface_samples - 1}, gen, f32);
+      z_parts.push_back(torch::minimum(z.clamp_min(lo), far));
+    }
+  }
+  if (c.stratified_samples > 0) {
+    const auto bins = torch::arange(c.stratified_samples, f32).unsqueeze(0);  // [1,S]
+    const auto jitter = at::rand({rays, c.stratified_samples}, gen, f32);
+    z_parts.push_back(lo + (far - lo) * (bins + jitter) / static_cast<float>(c.stratified_samples));
+  }
+  const auto z = torch::cat(z_parts, 1);  // [Rb,P]
+  const int64_t P = z.size(1);
+
+  // World points: R_world_sensor (z * dir) + t_world_sensor, batched over rays.
+  const auto R = bank.R_world_sensor().index_select(0, ray_frame);  // [Rb,3,3]
+  const auto t = bank.t_world_sensor().index_select(0, ray_frame);  // [Rb,3]
+  const auto Rd = torch::bmm(R, dir.unsqueeze(2)).squeeze(2);       // [Rb,3] world direction
+  out.points = (t.unsqueeze(1) + Rd.unsqueeze(1) * z.unsqueeze(2)).reshape({-1, 3});
+  out.bound = ((D.unsqueeze(1) - z) * dir.norm(2, 1, true)).reshape({-1});
+
+  std::vector<int64_t> kinds;
+  for (int i = 0; i < c.surface_samples; ++i) {
+    kinds.push_back(static_cast<int64_t>(i == 0 ? SdfSampleKind::kSurface : SdfSampleKind::kNearSurface));
+  }
+  for (int i = 0; i < c.stratified_samples; ++i) {
+    kinds.push_back(static_cast<int64_t>(SdfSampleKind::kStratified));
+  }
+  out.kind = torch::tensor(kinds, torch::kInt64).to(torch::kInt8).repeat({rays});
+  out.frame = ray_frame.repeat_interleave(P);
+  return out;
+}
+
+// A rotated, translated frame at a tilted plane: rays of every direction.
+Frame tilted_frame(int64_t index) {
+  Frame f = plane_frame(1.5 + 0.3 * index, {0.2 * index, -0.1, 0.4}, index);
+  f.depth = f.depth + 0.2f * torch::rand({12, 16});
+  const Eigen::AngleAxisd rot(0.3 + 0.5 * index, Eigen::Vector3d(1, 2, 3).normalized());
+  f.T_world_sensor.block<3, 3>(0, 0) = rot.toRotationMatrix();
+  return f;
+}
+
+TEST(SdfSampling, OnePassMatchesTheTensorOpReference) {
+  torch::manual_seed(3);
+  RayBank bank(0.07, 12.0);
+  for (int64_t i = 0; i < 4; ++i) bank.add_frame(tilted_frame(i));
+  const auto frames = torch::tensor({2, 0, 3, 3}, torch::kInt64);
+  const int threads_before = at::get_num_threads();
+  for (const auto& [near, strat] : std::vector<std::pair<int, int>>{{8, 19}, {1, 0}, {0, 5}, {3, 2}}) {
+    at::set_num_threads(near == 8 ? 2 : 1);  // parallel and serial
+    SdfSamplingConfig c;
+    c.rays_per_frame = 700;
+    c.surface_samples = near;
+    c.stratified_samples = strat;
+    const SdfSamples fast = sample_sdf_rays(bank, frames, c, at::make_generator<at::CPUGeneratorImpl>(11));
+    const SdfSamples ref = reference_samples(bank, frames, c, at::make_generator<at::CPUGeneratorImpl>(11));
+    SCOPED_TRACE("surface_samples " + std::to_string(near) + ", stratified " + std::to_string(strat));
+    EXPECT_EQ(fast.num_rays, ref.num_rays);
+    EXPECT_EQ(fast.samples_per_ray, ref.samples_per_ray);
+    EXPECT_TRUE(torch::equal(fast.kind, ref.kind));
+    EXPECT_TRUE(torch::equal(fast.frame, ref.frame));
+    EXPECT_TRUE(torch::equal(fast.points, ref.points)) << (fast.points - ref.points).abs().max().item<float>();
+    // |dir| may differ in the last bit (LibTorch's norm fuses multiply-adds).
+    EXPECT_TRUE(torch::allclose(fast.bound, ref.bound, 1e-6, 1e-7))
+        << (fast.bound - ref.bound).abs().max().item<float>();
+  }
+  at::set_num_threads(threads_before);
 }
 
 TEST(SdfSampling, FramesWithoutDepthAreSkipped) {

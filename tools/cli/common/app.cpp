@@ -74,9 +74,10 @@ void configure_logging(bool quiet, bool verbose) {
 
 void apply_runtime(const CommonOptions& opts) {
   configure_allocator();
-  configure_threads(opts.threads);
+  const int threads = configure_threads(opts.threads);
   if (opts.memory_budget_gb > 0) set_memory_budget_bytes(int64_t(opts.memory_budget_gb * 1024.0 * 1024.0 * 1024.0));
   configure_logging(opts.quiet, opts.verbose);
+  spdlog::debug("runtime: {} threads, {} allocator", threads, allocator_name());
 }
 
 Json resolve_config(const CommonOptions& opts, const std::set<std::string>& known_sections) {
