@@ -126,5 +126,12 @@ TEST(WeightsPath, RecordedPathsAreRelativeInsideTheWorkingDirectory) {
   EXPECT_EQ(cli::recorded_path(outside), outside);
 }
 
+TEST(WeightsPath, ShippedWeightsAreRecordedAsTheSourceTreeNamesThem) {
+  const std::string dir = std::filesystem::temp_directory_path() / "higs_recorded_weights";
+  ::setenv("HIGS_WEIGHTS_DIR", dir.c_str(), 1);
+  EXPECT_EQ(cli::recorded_path(dir + "/sub/../sdf_decoder.pt"), "weights/sdf_decoder.pt");
+  ::unsetenv("HIGS_WEIGHTS_DIR");
+}
+
 }  // namespace
 }  // namespace higs

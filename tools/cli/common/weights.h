@@ -15,7 +15,9 @@ std::string default_weights_path(const std::string& file);
 
 // `path` as it should be recorded in sidecars and result files: relative to
 // the working directory when it lies inside it (e.g. "weights/x.pt"), else
-// unchanged, so that records do not carry one machine's folders.
+// "weights/<file>" when it lies in the shipped weights folder (see
+// default_weights_path), else unchanged, so that records do not carry one
+// machine's folders.
 std::string recorded_path(const std::string& path);
 
 // `dir`, or the folder of the shipped SDF encoders of a `levels`-level grid
