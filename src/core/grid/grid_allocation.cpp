@@ -91,4 +91,15 @@ torch::Tensor mark_vertices_near(const GridSpec& spec, int level, const torch::T
   return marks;
 }
 
+torch::Tensor stored_vertex_ids(const torch::Tensor& index) {
+  check_tensor(index, "stored_vertex_ids: index", {-1, -1, -1}, torch::kInt32);
+  const torch::Tensor q = index.to(torch::kCPU).flatten();
+  const torch::Tensor ids = (q >= 0).nonzero().squeeze(1);
+  const torch::Tensor rows = q.index_select(0, ids).to(torch::kInt64);
+  const int64_t n = ids.size(0);
+  TORCH_CHECK(n == 0 || rows.max().item<int64_t>() == n - 1,
+              "stored_vertex_ids: the index's rows are not 0..", n - 1);
+  return torch::empty({n}, torch::kInt64).index_put_({rows}, ids);
+}
+
 }  // namespace higs

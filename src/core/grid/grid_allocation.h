@@ -16,4 +16,9 @@ namespace higs {
 torch::Tensor mark_vertices_near(const GridSpec& spec, int level, const torch::Tensor& points,
                                  double distance_m);
 
+// The linear vertex id (x*Y*Z + y*Z + z) of every feature row of a sparse
+// level, in row order: index Q_l [X,Y,Z] int32 -> [N_l] int64. Gathers a dense
+// [X*Y*Z, d] prediction (an encoder's) into the level's rows.
+torch::Tensor stored_vertex_ids(const torch::Tensor& index);
+
 }  // namespace higs

@@ -24,6 +24,8 @@ GridBuilderConfig GridBuilderConfig::from_json(const Json& j, const std::string&
   }
   r.get("max_points", c.max_points);
   r.get("max_extent_m", c.max_extent_m);
+  r.get("sparse_distance_m", c.sparse_distance_m);
+  r.get("sparse_points", c.sparse_points);
   r.finish();
   c.validate(path);
   return c;
@@ -33,7 +35,8 @@ Json GridBuilderConfig::to_json() const {
   Json lv = Json::array();
   for (const auto& l : levels) lv.push_back(l.to_json());
   return {{"margin_m", margin_m}, {"levels", lv}, {"max_points", max_points},
-          {"max_extent_m", max_extent_m}};
+          {"max_extent_m", max_extent_m}, {"sparse_distance_m", sparse_distance_m},
+          {"sparse_points", sparse_points}};
 }
 
 void GridBuilderConfig::validate(const std::string& path) const {
@@ -44,6 +47,9 @@ void GridBuilderConfig::validate(const std::string& path) const {
   config_require(max_points > 0, p + "max_points", "must be > 0", max_points);
   config_require(std::isfinite(max_extent_m) && max_extent_m > 0, p + "max_extent_m",
                  "must be > 0", max_extent_m);
+  config_require(std::isfinite(sparse_distance_m) && sparse_distance_m >= 0, p + "sparse_distance_m",
+                 "must be >= 0", sparse_distance_m);
+  config_require(sparse_points > 0, p + "sparse_points", "must be > 0", sparse_points);
 }
 
 GridSpec build_grid_spec(const torch::Tensor& points_in, const GridBuilderConfig& c) {
@@ -78,18 +84,20 @@ GridSpec build_grid_spec(const torch::Tensor& points_in, const GridBuilderConfig
   }
   spec.validate("grid");
   // Dense levels hold every vertex: features, their gradient and Adam's two
-  // moments (4 floats per feature) before the first step.
+  // moments (4 floats per feature) before the first step; sparse levels an
+  // int32 lookup entry per vertex (their rows depend on the surface).
   double bytes = 0;
   std::string finest;
   for (int l = 0; l < spec.num_levels(); ++l) {
-    if (spec.levels[l].sparse) continue;
-    bytes += double(spec.num_vertices(l)) * spec.levels[l].feature_dim * 4.0 * sizeof(float);
-    finest = "grid.levels[" + std::to_string(l) + "].voxel_size_m = " + std::to_string(spec.levels[l].voxel_size_m);
+    const auto& level = spec.levels[l];
+    bytes += double(spec.num_vertices(l)) *
+             (level.sparse ? double(sizeof(int32_t)) : level.feature_dim * 4.0 * sizeof(float));
+    finest = "grid.levels[" + std::to_string(l) + "].voxel_size_m = " + std::to_string(level.voxel_size_m);
   }
   if (!finest.empty()) {
     const Eigen::Vector3d e = spec.bounds_max - spec.bounds_min;
     char box[96];
-    std::snprintf(box, sizeof(box), "dense levels over a %.1f x %.1f x %.1f m box with the optimiser state",
+    std::snprintf(box, sizeof(box), "levels over a %.1f x %.1f x %.1f m box with the optimiser state",
                   e.x(), e.y(), e.z());
     require_memory(bytes, "the grid (" + finest + ")", box);
   }

@@ -18,6 +18,11 @@ struct GridBuilderConfig {
   std::vector<LevelSpec> levels{{0.5, 4, false}, {0.1, 4, false}};
   int64_t max_points = 200000;     // subsample used for the bounds
   double max_extent_m = 200.0;     // refuse absurd boxes (bad depth or poses)
+  // Sparse levels store features only for the vertices of cells within
+  // sparse_distance_m of an observed surface point (of at most sparse_points
+  // drawn from all of them); elsewhere the level adds nothing (Sec. 4.1).
+  double sparse_distance_m = 0.1;
+  int64_t sparse_points = 1000000;
 
   static GridBuilderConfig from_json(const Json& j, const std::string& path);
   Json to_json() const;

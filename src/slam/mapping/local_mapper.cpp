@@ -8,6 +8,7 @@
 
 #include "core/base/error.h"
 #include "core/base/clock.h"
+#include "core/grid/grid_allocation.h"
 #include "slam/sdf/observed_grid.h"
 #include "slam/sdf/row_adam.h"
 #include "slam/mapping/sdf_encoder_init.h"
@@ -116,6 +117,12 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
   }
   torch::manual_seed(c.seed);
   HierarchicalGrid grid(spec, c.init);
+  // Sparse geometry levels hold only the near-surface band (Sec. 4.1's sparse
+  // grids used for the SDF too): free space far from surfaces is left to the
+  // dense coarser levels.
+  if (std::any_of(spec.levels.begin(), spec.levels.end(), [](const LevelSpec& l) { return l.sparse; })) {
+    grid->allocate_near(bank.surface_points(c.grid.sparse_points, c.seed + 3), c.grid.sparse_distance_m);
+  }
   const bool train_decoder = c.initialisation == "no-ed";
   if (train_decoder) {
     decoder = SdfDecoder(decoder->config());  // from scratch, seeded above
@@ -168,8 +175,16 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
     auto gen = at::make_generator<at::CPUGeneratorImpl>(c.seed + 7);
     const SdfSamples s = encoder_samples(bank, c, gen);
     observed.add(s.points);  // a 0-epoch map is observed where the encoders looked
+    // The CNN encoders predict every vertex; a sparse level keeps its rows.
     const auto features = encode_sdf_levels(spec, decoder, encoders, s, c.loss);
-    for (int l = 0; l < spec.num_levels(); ++l) grid->set_level(l, features[l]);
+    for (int l = 0; l < spec.num_levels(); ++l) {
+      if (!spec.levels[l].sparse) {
+        grid->set_level(l, features[l]);
+      } else {
+        const auto index = grid->level_index(l);
+        grid->set_level(l, features[l].index_select(0, stored_vertex_ids(index)), index);
+      }
+    }
     out.timings.encoder_s = seconds_since(t0);
   }
   if (map_vl && c.initialisation == "full") {

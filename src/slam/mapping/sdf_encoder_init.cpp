@@ -43,7 +43,6 @@ torch::Tensor pool_to_level(const torch::Tensor& points, const torch::Tensor& ch
 std::vector<torch::Tensor> zero_level_features(const GridSpec& spec) {
   std::vector<torch::Tensor> f;
   for (int l = 0; l < spec.num_levels(); ++l) {
-    if (spec.levels[l].sparse) throw Error("SDF encoder: level " + std::to_string(l) + " is sparse; SDF encoders need dense levels");
     f.push_back(torch::zeros({spec.num_vertices(l), spec.levels[l].feature_dim}, torch::kFloat32));
   }
   return f;
@@ -66,11 +65,14 @@ torch::Tensor encode_sdf_level(int level, const GridSpec& spec, const std::vecto
   // h(x; F_{0:l-1}, 0_{l:L}) at the samples (Eq. 12), then the residual channels.
   std::vector<torch::Tensor> f = zero_level_features(spec);
   for (int l = 0; l < level && l < int(features.size()); ++l) f[l] = features[l];
+  // The features are in the dense layout, so the query reads every level as dense.
+  GridSpec dense = spec;
+  for (auto& l : dense.levels) l.sparse = false;
   const std::vector<torch::Tensor> no_index(spec.num_levels());
   torch::Tensor pooled;
   {
     torch::NoGradGuard no_grad;  // the residuals are inputs, not a path for gradients
-    const auto pred = decoder->forward(grid_query(samples.points, spec, f, no_index));
+    const auto pred = decoder->forward(grid_query(samples.points, dense, f, no_index));
     pooled = pool_to_level(samples.points, sdf_residual_channels(pred, samples.bound, loss), spec, level);
   }
   return encoder->forward(pooled);

@@ -38,14 +38,18 @@ torch::Tensor encode_sdf_level(int level, const GridSpec& spec, const std::vecto
                                SdfDecoder& decoder, SdfEncoder& encoder, const SdfSamples& samples,
                                const SdfLossConfig& loss);
 
-// Algorithm 1, lines 2-4: every level of a dense grid, coarse to fine, under
-// NoGradGuard. encoders: one per level of spec. Throws higs::Error when the
-// spec has a sparse level or the encoders do not match the levels.
+// Algorithm 1, lines 2-4: every level, coarse to fine, under NoGradGuard.
+// encoders: one per level of spec. The CNN encoders see the whole lattice, so
+// every level comes back in the dense layout [X*Y*Z, d], sparse ones too (a
+// sparse level keeps the rows at its stored vertices, stored_vertex_ids in
+// core/grid/grid_allocation.h). Throws higs::Error when the encoders do not
+// match the levels.
 std::vector<torch::Tensor> encode_sdf_levels(const GridSpec& spec, SdfDecoder& decoder,
                                              std::vector<SdfEncoder>& encoders,
                                              const SdfSamples& samples, const SdfLossConfig& loss);
 
-// Zero dense features for every level of spec (the start of the recursion).
+// Zero features in the dense layout for every level of spec, sparse or not
+// (the start of the recursion).
 std::vector<torch::Tensor> zero_level_features(const GridSpec& spec);
 
 }  // namespace higs

@@ -1,5 +1,8 @@
 #include "slam/sdf/ray_bank.h"
 
+#include <ATen/Parallel.h>
+
+#include <algorithm>
 #include <random>
 #include <vector>
 
@@ -151,12 +154,28 @@ torch::Tensor RayBank::surface_points(int64_t max_points, uint64_t seed) const {
   } else {
     idx = random_subset(n, max_points, seed);
   }
-  // Frame of every ray: position in the cumulative counts.
-  const auto frame = torch::searchsorted(frame_offset(), idx, /*out_int32=*/false, /*right=*/true) - 1;
-  const auto p = dirs().index_select(0, idx) * depth().index_select(0, idx).unsqueeze(1);
-  const auto R = R_world_sensor().index_select(0, frame);
-  const auto t = t_world_sensor().index_select(0, frame);
-  return (torch::bmm(R, p.unsqueeze(2)).squeeze(2) + t).contiguous();
+  // One pass: each chosen ray's point depth * dir, moved by its frame's pose.
+  // idx is increasing, so a chunk finds its first frame once and walks on.
+  const auto d = dirs().contiguous(), z = depth().contiguous();
+  const auto off = frame_offset().contiguous(), R = R_world_sensor().contiguous(), t = t_world_sensor().contiguous();
+  const int64_t k = idx.size(0), nf = off.size(0);
+  torch::Tensor out = torch::empty({k, 3}, torch::kFloat32);
+  const int64_t* ip = idx.data_ptr<int64_t>();
+  const int64_t* op = off.data_ptr<int64_t>();
+  const float *dp = d.data_ptr<float>(), *zp = z.data_ptr<float>(), *Rp = R.data_ptr<float>(), *tp = t.data_ptr<float>();
+  float* o = out.data_ptr<float>();
+  at::parallel_for(0, k, 16384, [&](int64_t begin, int64_t end) {
+    int64_t f = std::upper_bound(op, op + nf, ip[begin]) - op - 1;
+    for (int64_t i = begin; i < end; ++i) {
+      const int64_t r = ip[i];
+      while (f + 1 < nf && r >= op[f + 1]) ++f;
+      const float x = dp[3 * r] * zp[r], y = dp[3 * r + 1] * zp[r], w = dp[3 * r + 2] * zp[r];
+      const float* Rf = Rp + 9 * f;
+      const float* tf = tp + 3 * f;
+      for (int a = 0; a < 3; ++a) o[3 * i + a] = Rf[3 * a] * x + Rf[3 * a + 1] * y + Rf[3 * a + 2] * w + tf[a];
+    }
+  });
+  return out;
 }
 
 }  // namespace higs

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "core/grid/grid_allocation.h"
+#include "core/grid/grid_query.h"
 #include "core/grid/grid_query_reference.h"
 
 namespace higs {
@@ -107,6 +108,32 @@ TEST(HierarchicalGrid, AllocationMatchesBruteForce) {
       }
   EXPECT_EQ(mismatches, 0);
   EXPECT_GT(marked, 8);
+}
+
+TEST(HierarchicalGrid, StoredVertexIdsGatherADensePredictionIntoTheRows) {
+  const GridSpec spec = vl_spec();
+  HierarchicalGrid grid(spec);
+  grid->allocate_near(2, torch::tensor({{0.52, 0.61, 0.33}, {1.97, 0.05, 0.9}}, torch::kFloat64), 0.15);
+  const auto index = grid->level_index(2);
+  const auto ids = stored_vertex_ids(index);
+  ASSERT_EQ(ids.size(0), grid->num_feature_rows(2));
+  // Row j of the level sits at vertex ids[j]: Q_l there is j.
+  EXPECT_TRUE(index.flatten().index_select(0, ids).to(torch::kInt64).equal(torch::arange(ids.size(0))));
+  // Gathering a dense prediction keeps the values the dense level would hold.
+  const auto dense = torch::randn({spec.num_vertices(2), spec.levels[2].feature_dim});
+  grid->set_level(2, dense.index_select(0, ids), index);
+  const auto p = torch::tensor({{0.52f, 0.61f, 0.33f}});
+  GridSpec dense_spec = spec;
+  for (auto& l : dense_spec.levels) l.sparse = false;
+  const int64_t c0 = spec.levels[0].feature_dim + spec.levels[1].feature_dim;
+  std::vector<torch::Tensor> f, no_index(3);
+  for (int l = 0; l < 3; ++l) f.push_back(l == 2 ? dense : torch::zeros({spec.num_vertices(l), spec.levels[l].feature_dim}));
+  const auto want = grid_query(p, dense_spec, f, no_index).slice(1, c0);
+  grid->set_level_enabled(0, false);
+  grid->set_level_enabled(1, false);
+  EXPECT_TRUE(torch::allclose(grid->query(p).slice(1, c0), want, 1e-5, 1e-6));
+  // A sparse level whose rows are not 0..N-1 is refused.
+  EXPECT_THROW(stored_vertex_ids(torch::full({2, 2, 2}, 3, torch::kInt32)), c10::Error);
 }
 
 TEST(HierarchicalGrid, GrowthKeepsFeaturesAndIndex) {

@@ -2,6 +2,10 @@
 // the right sign at free-space and behind-surface points.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "core/grid/grid_allocation.h"
+
 #include "models/fields/sdf_map_io.h"
 #include "slam/mapping/local_mapper.h"
 #include "slam/sdf/observed_grid.h"
@@ -22,6 +26,7 @@ TEST(LocalMapper, ReducesTheLossAndGetsTheSignRight) {
   c.frames_per_batch = 2;
   c.learning_rate = 0.05;
   c.min_rays_per_epoch = 0;  // one pass over the 8 frames per epoch
+  c.grid.levels[1].sparse = false;  // every vertex optimised (the sparse level: below)
   const RayBank bank = tiny_room_bank(c.sampling);
   LocalMappingResult r = map_local(bank, test::mean_decoder(), c);
   ASSERT_EQ(r.epoch_loss.size(), 15u);
@@ -66,10 +71,54 @@ TEST(LocalMapper, CoarseToFineKeepsTheFineLevelUntouchedAtFirst) {
   c.frames_per_batch = 4;
   c.min_rays_per_epoch = 0;
   c.init.type = "zeros";
+  c.init.grow_type = "zeros";  // the sparse fine level's rows start at zero too
   const RayBank bank = tiny_room_bank(c.sampling);
   LocalMappingResult r = map_local(bank, test::mean_decoder(), c);
   EXPECT_EQ(r.field->grid()->level_features(1).abs().max().item<double>(), 0.0);
   EXPECT_GT(r.field->grid()->level_features(0).abs().max().item<double>(), 0.0);
+}
+
+TEST(LocalMapper, SparseFineLevelStoresOnlyTheNearSurfaceBandAndKeepsTheSurface) {
+  // The same room mapped with a dense and with a sparse fine level: the sparse
+  // one stores fewer rows, all within reach of the surface, and finds the
+  // surface as well as the dense one.
+  LocalMappingConfig c;
+  c.initialisation = "no-e";
+  c.epochs = 15;
+  c.frames_per_batch = 2;
+  c.learning_rate = 0.05;
+  c.min_rays_per_epoch = 0;
+  const RayBank bank = tiny_room_bank(c.sampling);
+  c.grid.levels[1].sparse = false;
+  LocalMappingResult dense = map_local(bank, test::mean_decoder(), c);
+  c.grid.levels[1].sparse = true;
+  c.grid.sparse_distance_m = 0.1;
+  LocalMappingResult sparse = map_local(bank, test::mean_decoder(), c);
+  const auto& g = sparse.field->grid();
+  ASSERT_TRUE(g->spec().levels[1].sparse);
+  const int64_t rows = g->num_feature_rows(1);
+  EXPECT_GT(rows, 0);
+  EXPECT_LT(rows, dense.field->grid()->num_feature_rows(1));
+  EXPECT_LT(g->total_memory_bytes(), dense.field->grid()->total_memory_bytes());
+  // Every stored vertex is within the band (plus the cell diagonal) of a surface point.
+  const GridSpec& spec = g->spec();
+  const auto ids = stored_vertex_ids(g->level_index(1));
+  const auto r = spec.resolution(1);
+  const auto ijk = torch::stack({ids.div(r[1] * r[2], "floor"), ids.div(r[2], "floor").remainder(r[1]), ids.remainder(r[2])}, 1);
+  const auto lo = torch::tensor({spec.bounds_min.x(), spec.bounds_min.y(), spec.bounds_min.z()});
+  const auto vertices = (ijk.to(torch::kFloat64) * spec.levels[1].voxel_size_m + lo).to(torch::kFloat32);
+  const auto surface = bank.surface_points(bank.num_rays());
+  const double far = std::get<0>(torch::cdist(vertices, surface).min(1)).max().item<double>();
+  EXPECT_LE(far, 0.1 + 0.1 * std::sqrt(3.0) + 1e-4);
+
+  SdfSamplingConfig surf = c.sampling;
+  surf.stratified_samples = 0;
+  surf.surface_samples = 1;
+  const auto on = sample_sdf_rays(bank, bank.frames_with_rays(), surf);
+  const double err_dense = dense.field->sdf_no_grad(on.points).abs().mean().item<double>();
+  const double err_sparse = sparse.field->sdf_no_grad(on.points).abs().mean().item<double>();
+  EXPECT_LT(err_sparse, 0.05);
+  EXPECT_LT(err_sparse, 1.5 * err_dense + 0.005);
 }
 
 TEST(LocalMapper, RejectsFramesWithoutDepth) {

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "core/base/error.h"
+#include "core/grid/grid_allocation.h"
 #include "slam/mapping/local_mapper.h"
 #include "support/test_decoders.h"
 #include "support/room_fixtures.h"
@@ -106,6 +107,23 @@ TEST(SdfEncoderInit, MappingVariants) {
   EXPECT_FALSE(w_new.requires_grad());
   EXPECT_EQ(r2.epoch_loss.size(), 2u);
   EXPECT_THROW(LocalMappingConfig::from_json({{"initialisation", "encoder"}}, "map.mapping"), Error);
+}
+
+TEST(SdfEncoderInit, ASparseLevelKeepsTheDensePredictionAtItsStoredVertices) {
+  const RayBank bank = tiny_bank();
+  LocalMappingConfig c;
+  c.epochs = 0;  // the encoders' features as they come
+  c.min_rays_per_epoch = 0;
+  c.initialisation = "full";
+  c.grid.levels[1].sparse = false;
+  const auto dense = map_local(bank, test::mean_decoder(), c, untrained_encoders());
+  c.grid.levels[1].sparse = true;
+  const auto sparse = map_local(bank, test::mean_decoder(), c, untrained_encoders());
+  const auto& g = sparse.field->grid();
+  const auto ids = stored_vertex_ids(g->level_index(1));
+  ASSERT_GT(ids.size(0), 0);
+  EXPECT_TRUE(torch::equal(g->level_features(1), dense.field->grid()->level_features(1).index_select(0, ids)));
+  EXPECT_TRUE(torch::equal(g->level_features(0), dense.field->grid()->level_features(0)));
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <ATen/Parallel.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <utility>
 #include <vector>
 
@@ -217,6 +219,33 @@ TEST(SdfSampling, SurfacePointsAreInTheWorldFrame) {
   const auto p = bank.surface_points(50, 0);
   EXPECT_EQ(p.size(0), 50);
   EXPECT_LT((p.select(1, 2) - 5.0).abs().max().item<double>(), 1e-5);
+}
+
+TEST(SdfSampling, SurfacePointsMatchTheTensorTransformAcrossFrames) {
+  // Frames with rotations, different ray counts and one without valid depth;
+  // each point is R_f (depth * dir) + t_f of its own frame.
+  RayBank bank(0.07, 12.0);
+  torch::manual_seed(3);
+  for (int f = 0; f < 5; ++f) {
+    Frame fr = plane_frame(1.0 + f, {0.5 * f, -1.0, 0.2 * f}, f);
+    if (f == 2) fr.depth.zero_();
+    if (f == 3) fr.depth.slice(0, 0, 6).zero_();
+    fr.depth.add_(torch::rand_like(fr.depth) * (fr.depth > 0).to(torch::kFloat32));
+    fr.T_world_sensor.block<3, 3>(0, 0) =
+        Eigen::AngleAxisd(0.3 * f + 0.1, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    bank.add_frame(fr);
+  }
+  const auto frame = torch::searchsorted(bank.frame_offset(), torch::arange(bank.num_rays()), false, true) - 1;
+  const auto local = bank.dirs() * bank.depth().unsqueeze(1);
+  const auto expected = torch::bmm(bank.R_world_sensor().index_select(0, frame), local.unsqueeze(2)).squeeze(2) +
+                        bank.t_world_sensor().index_select(0, frame);
+  const auto all = bank.surface_points(bank.num_rays(), 0);
+  ASSERT_EQ(all.sizes(), expected.sizes());
+  EXPECT_TRUE(torch::allclose(all, expected, 1e-6, 1e-5));
+  const auto some = bank.surface_points(100, 7);
+  ASSERT_EQ(some.size(0), 100);
+  // Every subset point is one of the bank's points (nearest is at distance 0).
+  EXPECT_LT(std::get<0>(torch::cdist(some.to(torch::kFloat64), expected.to(torch::kFloat64)).min(1)).max().item<double>(), 1e-5);
 }
 
 }  // namespace
