@@ -319,7 +319,7 @@ int main(int argc, char** argv) {
         const higs::TriangleMesh mesh = higs::extract_sdf_map_mesh(map, mc);
         r.mesh_s = seconds_since(t0);
         higs::SdfField field = m.field;
-        for (const auto& p : field->parameters()) r.memory_bytes += double(p.numel() * p.element_size());
+        r.memory_bytes = double(field->memory_bytes());  // features, sparse-level index, decoder
         r.extra = {{"final_loss", m.epoch_loss.empty() ? 0.0 : m.epoch_loss.back()},
                    {"timings_s", m.timings.to_json()}, {"epochs", o.higs_epochs}};
         finish(r, mesh, [field](const torch::Tensor& p) mutable { return field->sdf_no_grad(p); },

@@ -88,11 +88,21 @@ class ConfigReader {
     value = v->get<T>();
   }
 
-  // A nested config struct with its own from_json(j, path).
+  // A nested config struct with its own from_json(j, path) and to_json().
+  // The keys given override the current value (its enclosing struct's
+  // default), not T's own defaults: {"grid": {"margin_m": 1}} keeps the
+  // levels the enclosing config chose.
   template <class T>
   void section(const char* key, T& value) {
     const Json* v = find(key);
-    if (v) value = T::from_json(*v, key_path(key));
+    if (!v) return;
+    Json merged = value.to_json();
+    if (v->is_object() && merged.is_object()) {
+      merged.merge_patch(*v);
+    } else {
+      merged = *v;
+    }
+    value = T::from_json(merged, key_path(key));
   }
 
   // Throws naming the first key that was never read.

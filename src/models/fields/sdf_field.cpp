@@ -23,6 +23,12 @@ SdfFieldImpl::SdfFieldImpl(HierarchicalGrid grid, SdfDecoder decoder,
   t_submap_world_ = register_buffer("t_submap_world", torch::tensor({T(0, 3), T(1, 3), T(2, 3)}, torch::kFloat64).to(torch::kFloat32));
 }
 
+int64_t SdfFieldImpl::memory_bytes() const {
+  int64_t bytes = grid_->total_memory_bytes();
+  for (const auto& p : decoder_->parameters()) bytes += p.numel() * int64_t(p.element_size());
+  return bytes;
+}
+
 torch::Tensor SdfFieldImpl::to_submap(const torch::Tensor& p) const {
   TORCH_CHECK(p.dim() == 2 && p.size(1) == 3, "SdfField: points must be [N,3], got ",
               shape_string(p));

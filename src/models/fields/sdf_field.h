@@ -27,6 +27,10 @@ class SdfFieldImpl : public torch::nn::Module {
   // SDF in chunks under NoGradGuard, for meshing and slices of many points.
   torch::Tensor sdf_no_grad(const torch::Tensor& points_world, int64_t chunk = 1 << 18);
 
+  // What the map holds: the grid's features and lookup tensors plus the
+  // decoder's parameters, in bytes.
+  int64_t memory_bytes() const;
+
   HierarchicalGrid& grid() { return grid_; }
   const HierarchicalGrid& grid() const { return grid_; }
   SdfDecoder& decoder() { return decoder_; }

@@ -80,6 +80,9 @@ SdfLossTerms sdf_samples_loss(const HierarchicalGrid& grid, SdfDecoder& decoder,
 
 RayBank make_ray_bank(const std::vector<Frame>& frames, const SdfSamplingConfig& sampling) {
   RayBank bank(sampling.min_depth_m, sampling.max_depth_m);
+  int64_t rays = 0;
+  for (const auto& f : frames) rays += frame_ray_capacity(f);
+  bank.reserve(rays);
   for (const auto& f : frames) bank.add_frame(f);
   return bank;
 }

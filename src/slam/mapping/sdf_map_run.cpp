@@ -93,6 +93,7 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
         }
         if (use_vl && !vl_decoder) throw Error("map: joint VL mapping needs a VL decoder");
       }
+      if (k == 0) bank.reserve(n * frame_ray_capacity(f));
       bank.add_frame(f);
       if (k == 0) {
         // Every frame's valid rays stay in memory (direction + depth, 16 B).
@@ -145,9 +146,7 @@ SdfMapRunResult run_sdf_mapping(const Dataset& ds, SdfDecoder decoder, const Sdf
     m["eval"] = r.to_json();
   }
   const auto& grid = out.mapping.field->grid();
-  int64_t decoder_bytes = 0;
-  for (const auto& p : out.mapping.field->decoder()->parameters()) decoder_bytes += p.numel() * int64_t(p.element_size());
-  m["map_bytes"] = grid->total_memory_bytes() + decoder_bytes;
+  m["map_bytes"] = out.mapping.field->memory_bytes();
   m["map_grid_bytes"] = grid->total_memory_bytes();
   m["frames"] = n;
   m["rays"] = bank.num_rays();

@@ -60,6 +60,13 @@ std::pair<torch::Tensor, torch::Tensor> lidar_rays(const Frame& f, double lo, do
 
 }  // namespace
 
+int64_t frame_ray_capacity(const Frame& f) {
+  if (f.sensor == SensorKind::kLidar || (f.points.defined() && !f.depth.defined())) {
+    return f.points.defined() ? f.points.size(0) : 0;
+  }
+  return f.depth.defined() ? f.depth.numel() : 0;
+}
+
 void RayBank::add_frame(const Frame& f) {
   std::pair<torch::Tensor, torch::Tensor> rays;
   if (f.sensor == SensorKind::kLidar || (f.points.defined() && !f.depth.defined())) {
@@ -82,28 +89,54 @@ void RayBank::add_frame(const Frame& f) {
     for (int j = 0; j < 3; ++j) Ra[0][i][j] = T(i, j);
     ta[0][i] = T(i, 3);
   }
-  pending_dirs_.push_back(rays.first);
-  pending_depth_.push_back(rays.second);
+  append_rays(rays.first, rays.second);
   pending_R_.push_back(R.to(torch::kFloat32));
   pending_t_.push_back(t.to(torch::kFloat32));
   count_.push_back(rays.second.size(0));
   consolidate_needed_ = true;
 }
 
+void RayBank::reserve(int64_t rays) {
+  if (rays > capacity()) grow_store(rays);
+}
+
+int64_t RayBank::capacity() const { return dir_store_.defined() ? dir_store_.size(0) : 0; }
+
+void RayBank::grow_store(int64_t rows) {
+  // Fresh storage is only paid for where it is written (pages are touched on
+  // first write), so a generous reserve costs address space, not memory.
+  auto dirs = torch::empty({rows, 3}, torch::kFloat32);
+  auto depth = torch::empty({rows}, torch::kFloat32);
+  if (stored_ > 0) {
+    dirs.narrow(0, 0, stored_).copy_(dir_store_.narrow(0, 0, stored_));
+    depth.narrow(0, 0, stored_).copy_(depth_store_.narrow(0, 0, stored_));
+  }
+  dir_store_ = dirs;
+  depth_store_ = depth;
+  store_owner_ = std::make_shared<int>(0);
+}
+
+void RayBank::append_rays(const torch::Tensor& dirs, const torch::Tensor& depth) {
+  const int64_t k = depth.size(0), need = stored_ + k;
+  // A copy of this bank (with_poses) shares the storage: it is never written
+  // past the rows both can see, the appending side moves to its own first.
+  const bool shared = store_owner_ && store_owner_.use_count() > 1;
+  if (!dir_store_.defined() || need > capacity() || shared) grow_store(std::max(need, need > capacity() ? 2 * capacity() : capacity()));
+  dir_store_.narrow(0, stored_, k).copy_(dirs);
+  depth_store_.narrow(0, stored_, k).copy_(depth);
+  stored_ = need;
+}
+
 void RayBank::consolidate() const {
   if (!consolidate_needed_) return;
-  if (dirs_.defined()) {
-    pending_dirs_.insert(pending_dirs_.begin(), dirs_);
-    pending_depth_.insert(pending_depth_.begin(), depth_);
+  if (R_.defined()) {
     pending_R_.insert(pending_R_.begin(), R_);
     pending_t_.insert(pending_t_.begin(), t_);
   }
-  dirs_ = torch::cat(pending_dirs_);
-  depth_ = torch::cat(pending_depth_);
+  dirs_ = dir_store_.narrow(0, 0, stored_);
+  depth_ = depth_store_.narrow(0, 0, stored_);
   R_ = torch::cat(pending_R_);
   t_ = torch::cat(pending_t_);
-  pending_dirs_.clear();
-  pending_depth_.clear();
   pending_R_.clear();
   pending_t_.clear();
   count_t_ = torch::tensor(count_, torch::kInt64);

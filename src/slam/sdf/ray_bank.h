@@ -6,11 +6,15 @@
 #pragma once
 #include <torch/types.h>
 
+#include <memory>
 #include <vector>
 
 #include "core/sensor/frame.h"
 
 namespace higs {
+
+// The most rays a frame can add: its pixels (RGB-D) or points (LiDAR).
+int64_t frame_ray_capacity(const Frame& frame);
 
 class RayBank {
  public:
@@ -23,6 +27,11 @@ class RayBank {
   // the sensor frame) with its pose T_world_sensor. Throws higs::Error naming
   // the frame when it carries no usable geometry.
   void add_frame(const Frame& frame);
+
+  // Room for this many rays in all (frames x pixels for RGB-D) without the
+  // storage moving; untouched room costs no memory. Optional: storage grows
+  // by doubling otherwise.
+  void reserve(int64_t rays);
 
   int64_t num_frames() const { return static_cast<int64_t>(count_.size()); }
   int64_t num_rays() const;
@@ -50,13 +59,22 @@ class RayBank {
   double max_depth_m() const { return max_depth_m_; }
 
  private:
-  void consolidate() const;  // concatenates the pending per-frame pieces
+  void consolidate() const;  // the views of the stored rays, the pending poses concatenated
+  void append_rays(const torch::Tensor& dirs, const torch::Tensor& depth);
+  void grow_store(int64_t rows);
+  int64_t capacity() const;
 
   double min_depth_m_, max_depth_m_;
   std::vector<int64_t> count_;
-  // Per-frame pieces wait here until a reader needs the concatenation, so
-  // adding F frames costs one concatenation instead of F.
-  mutable std::vector<torch::Tensor> pending_dirs_, pending_depth_, pending_R_, pending_t_;
+  // Rays are written once into storage with room to spare (a concatenation
+  // of per-frame pieces touched twice the memory, and first touches of fresh
+  // pages dominate at this size); rows [0, stored_) are in use. store_owner_
+  // is shared by copies of the bank that see the same storage.
+  torch::Tensor dir_store_, depth_store_;
+  int64_t stored_ = 0;
+  std::shared_ptr<int> store_owner_;
+  // Poses wait here until a reader needs them concatenated.
+  mutable std::vector<torch::Tensor> pending_R_, pending_t_;
   mutable torch::Tensor dirs_, depth_, offset_, count_t_, R_, t_;
   mutable bool consolidate_needed_ = false;
 };

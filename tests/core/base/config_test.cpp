@@ -10,10 +10,25 @@ namespace {
 
 struct Inner {
   int steps = 3;
+  int width = 2;
   static Inner from_json(const Json& j, const std::string& path) {
     Inner c;
     ConfigReader r(j, path);
     r.get("steps", c.steps);
+    r.get("width", c.width);
+    r.finish();
+    return c;
+  }
+  Json to_json() const { return {{"steps", steps}, {"width", width}}; }
+};
+
+// An enclosing config whose default for the section differs from Inner's own.
+struct Wrapper {
+  Inner inner{5, 9};
+  static Wrapper from_json(const Json& j, const std::string& path) {
+    Wrapper c;
+    ConfigReader r(j, path);
+    r.section("inner", c.inner);
     r.finish();
     return c;
   }
@@ -53,6 +68,13 @@ TEST(Config, DefaultsWhenAbsent) {
   const Outer c = Outer::from_json(Json::object(), "grid");
   EXPECT_DOUBLE_EQ(c.voxel_size_m, 0.1);
   EXPECT_EQ(c.inner.steps, 3);
+}
+
+TEST(Config, APartialSectionKeepsTheEnclosingDefaults) {
+  const Wrapper w = Wrapper::from_json({{"inner", {{"steps", 4}}}}, "w");
+  EXPECT_EQ(w.inner.steps, 4);
+  EXPECT_EQ(w.inner.width, 9);  // the wrapper's default, not Inner's 2
+  EXPECT_EQ(Wrapper::from_json(Json::object(), "w").inner.width, 9);
 }
 
 TEST(Config, UnknownKeyNamesFullPath) {

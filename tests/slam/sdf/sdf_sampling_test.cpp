@@ -221,6 +221,31 @@ TEST(SdfSampling, SurfacePointsAreInTheWorldFrame) {
   EXPECT_LT((p.select(1, 2) - 5.0).abs().max().item<double>(), 1e-5);
 }
 
+TEST(SdfSampling, RayStorageGrowsAndCopiesKeepTheirOwnFrames) {
+  RayBank grown(0.07, 12.0), reserved(0.07, 12.0);
+  reserved.reserve(3 * 16 * 12);
+  for (int f = 0; f < 3; ++f) {
+    grown.add_frame(plane_frame(1.0 + f, {0, 0, 0}, f));
+    reserved.add_frame(plane_frame(1.0 + f, {0, 0, 0}, f));
+  }
+  ASSERT_EQ(grown.num_rays(), 3 * 191);
+  EXPECT_TRUE(grown.dirs().equal(reserved.dirs()));
+  EXPECT_TRUE(grown.depth().equal(reserved.depth()));
+  EXPECT_EQ(grown.depth().narrow(0, 191, 191).max().item<float>(), 2.0f);
+
+  // A copy under other poses shares the rays; frames added to either
+  // afterwards stay with the one they were added to.
+  RayBank moved = grown.with_poses(grown.R_world_sensor().clone(), grown.t_world_sensor() + 1.0f);
+  const auto before = grown.depth().clone();
+  grown.add_frame(plane_frame(5.0, {0, 0, 0}, 3));
+  moved.add_frame(plane_frame(7.0, {0, 0, 0}, 3));
+  EXPECT_TRUE(grown.depth().narrow(0, 0, before.size(0)).equal(before));
+  EXPECT_TRUE(moved.depth().narrow(0, 0, before.size(0)).equal(before));
+  EXPECT_EQ(grown.depth().narrow(0, before.size(0), 191).min().item<float>(), 5.0f);
+  EXPECT_EQ(moved.depth().narrow(0, before.size(0), 191).min().item<float>(), 7.0f);
+  EXPECT_EQ(moved.frame_offset()[3].item<int64_t>(), 3 * 191);
+}
+
 TEST(SdfSampling, SurfacePointsMatchTheTensorTransformAcrossFrames) {
   // Frames with rotations, different ray counts and one without valid depth;
   // each point is R_f (depth * dir) + t_f of its own frame.

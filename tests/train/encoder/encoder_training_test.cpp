@@ -132,6 +132,7 @@ TEST(EncoderTraining, ShippedEncodersBeatZeroInitOnAHeldOutRoom) {
   sc.utterances = false;
   const SynthDataset ds(sc);
   LocalMappingConfig c;
+  c.grid.levels[1].sparse = false;  // the encoders' whole-lattice output, queried as it comes
   RayBank bank(c.sampling.min_depth_m, c.sampling.max_depth_m);
   for (int64_t i = 0; i < ds.size(); ++i) bank.add_frame(ds.frame(i));
   const GridSpec spec = build_grid_spec(bank.surface_points(c.grid.max_points), c.grid);
