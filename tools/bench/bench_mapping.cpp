@@ -368,7 +368,7 @@ int main(int argc, char** argv) {
             ro.map_s = fusion_s;
             ro.mesh_s = mesh_s;
             ro.memory_bytes = double(o3d.block_memory_bytes);
-            ro.extra = {{"blocks", o3d.blocks}, {"fusion", fusion},
+            ro.extra = {{"blocks", o3d.blocks}, {"fusion", fusion}, {"script_runs", o3d.attempts},
                         {"memory", "VoxelBlockGrid 8^3 blocks x (tsdf + weight float32)"}};
             finish(ro, o3d_mesh, {}, {});
           };
@@ -377,8 +377,8 @@ int main(int argc, char** argv) {
             open3d_row("vbg", o3d.vbg_fusion_s, o3d.vbg_mesh_s, "t.geometry.VoxelBlockGrid, 8^3 blocks",
                        o3d.vbg_mesh);
           } else {
-            std::printf("%-16s open3d_vbg skipped: Open3D aborted in VoxelBlockGrid::extract_triangle_mesh\n",
-                        scene.name.c_str());
+            std::printf("%-16s open3d_vbg skipped: Open3D aborted in VoxelBlockGrid::extract_triangle_mesh (%d runs)\n",
+                        scene.name.c_str(), o3d.attempts);
           }
         }
       }

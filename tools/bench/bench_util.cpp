@@ -84,6 +84,8 @@ std::string open3d_script() {
 
 }  // namespace
 
+constexpr int kOpen3dAttempts = 3;
+
 Open3dTsdf run_open3d_tsdf(const Dataset& ds, double voxel_size_m, double truncation_m,
                            double max_depth_m, const std::string& work_dir) {
   Open3dTsdf r;
@@ -105,11 +107,18 @@ Open3dTsdf run_open3d_tsdf(const Dataset& ds, double voxel_size_m, double trunca
                 truncation_m, max_depth_m);
   const std::string cmd = python() + " '" + script + "' --dataset '" + dir.string() + "'" + args + " --mesh '" +
                           mesh.string() + "' --vbg-mesh '" + vbg_mesh.string() + "' --json '" + json.string() + "'";
-  fs::remove(json);  // a result must come from this run
-  const int status = std::system(cmd.c_str());
-  // Open3D's VoxelBlockGrid meshing can abort after the rest is written
-  // (open3d_tsdf.py): keep the rest, without the VoxelBlockGrid mesh.
-  const bool partial = status != 0 && fs::exists(json) && load_json_file(json.string()).contains("scalable");
+  // Open3D 0.16.1's VoxelBlockGrid meshing aborts at random on some grids
+  // (an internal assertion) after the rest is written (open3d_tsdf.py): run
+  // again, up to 3 times in all; then keep the rest without that mesh.
+  int status = 0;
+  bool partial = false;
+  for (r.attempts = 1; r.attempts <= kOpen3dAttempts; ++r.attempts) {
+    fs::remove(json);  // a result must come from this run
+    status = std::system(cmd.c_str());
+    partial = status != 0 && fs::exists(json) && load_json_file(json.string()).contains("scalable");
+    if (!partial) break;
+  }
+  r.attempts = std::min(r.attempts, kOpen3dAttempts);
   if (status != 0 && !partial) {
     r.skipped = WIFEXITED(status) && WEXITSTATUS(status) == 3 ? "python3 has no open3d module"
                                                               : "open3d_tsdf.py failed (" + cmd + ")";

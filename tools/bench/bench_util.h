@@ -63,6 +63,7 @@ struct Open3dTsdf {
   TriangleMesh vbg_mesh;         // VoxelBlockGrid's mesh (world frame)
   int64_t blocks = 0;            // 8^3 blocks VoxelBlockGrid allocates
   int64_t block_memory_bytes = 0;  // blocks x 8^3 x (tsdf + weight float32)
+  int attempts = 0;              // script runs (VoxelBlockGrid meshing aborts are retried)
 };
 
 // Writes `ds` as a dataset folder under work_dir (once per work_dir) and runs

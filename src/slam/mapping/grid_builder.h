@@ -21,7 +21,7 @@ struct GridBuilderConfig {
   // Sparse levels store features only for the vertices of cells within
   // sparse_distance_m of an observed surface point (of at most sparse_points
   // drawn from all of them); elsewhere the level adds nothing (Sec. 4.1).
-  double sparse_distance_m = 0.1;
+  double sparse_distance_m = 0.2;
   int64_t sparse_points = 1000000;
 
   static GridBuilderConfig from_json(const Json& j, const std::string& path);

@@ -19,13 +19,20 @@ RayBank tiny_room_bank(const SdfSamplingConfig& sampling) {
   return test::synth_room_bank(3, 8, 64, 48, sampling);
 }
 
-TEST(LocalMapper, ReducesTheLossAndGetsTheSignRight) {
+// Random features (the tests are about the optimisation), 15 epochs of one
+// pass over the 8 frames, 2 frames per step.
+LocalMappingConfig optimisation_config() {
   LocalMappingConfig c;
-  c.initialisation = "no-e";  // random features: the test is about the optimisation
+  c.initialisation = "no-e";
   c.epochs = 15;
   c.frames_per_batch = 2;
   c.learning_rate = 0.05;
-  c.min_rays_per_epoch = 0;  // one pass over the 8 frames per epoch
+  c.min_rays_per_epoch = 0;
+  return c;
+}
+
+TEST(LocalMapper, ReducesTheLossAndGetsTheSignRight) {
+  LocalMappingConfig c = optimisation_config();
   c.grid.levels[1].sparse = false;  // every vertex optimised (the sparse level: below)
   const RayBank bank = tiny_room_bank(c.sampling);
   LocalMappingResult r = map_local(bank, test::mean_decoder(), c);
@@ -82,12 +89,7 @@ TEST(LocalMapper, SparseFineLevelStoresOnlyTheNearSurfaceBandAndKeepsTheSurface)
   // The same room mapped with a dense and with a sparse fine level: the sparse
   // one stores fewer rows, all within reach of the surface, and finds the
   // surface as well as the dense one.
-  LocalMappingConfig c;
-  c.initialisation = "no-e";
-  c.epochs = 15;
-  c.frames_per_batch = 2;
-  c.learning_rate = 0.05;
-  c.min_rays_per_epoch = 0;
+  LocalMappingConfig c = optimisation_config();
   const RayBank bank = tiny_room_bank(c.sampling);
   c.grid.levels[1].sparse = false;
   LocalMappingResult dense = map_local(bank, test::mean_decoder(), c);
