@@ -67,7 +67,8 @@ struct LocalMappingConfig : SdfFitSchedule {
   // A dense 0.5 m level for free space and a sparse 0.1 m level stored only
   // near the observed surface (grid.sparse_distance_m), 4 features each: the
   // paper's geometry levels (Sec. 4.1.3) with the fine one sparse, which
-  // keeps the F-score and Chamfer-L1 at 1/2.5 of the dense map's memory.
+  // keeps the F-score and Chamfer-L1 at 40-60 % of the dense map's memory on
+  // the synthetic rooms (README, "SDF mapping against its baselines").
   GridBuilderConfig grid{0.3, {{0.5, 4, false}, {0.1, 4, true}}};
   GridInitConfig init;
   VlMappingConfig vl;  // the joint VL field (used when map_local gets VL input)
