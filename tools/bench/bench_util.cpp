@@ -112,13 +112,12 @@ Open3dTsdf run_open3d_tsdf(const Dataset& ds, double voxel_size_m, double trunca
   // again, up to 3 times in all; then keep the rest without that mesh.
   int status = 0;
   bool partial = false;
-  for (r.attempts = 1; r.attempts <= kOpen3dAttempts; ++r.attempts) {
+  for (r.attempts = 1;; ++r.attempts) {
     fs::remove(json);  // a result must come from this run
     status = std::system(cmd.c_str());
     partial = status != 0 && fs::exists(json) && load_json_file(json.string()).contains("scalable");
-    if (!partial) break;
+    if (!partial || r.attempts == kOpen3dAttempts) break;
   }
-  r.attempts = std::min(r.attempts, kOpen3dAttempts);
   if (status != 0 && !partial) {
     r.skipped = WIFEXITED(status) && WEXITSTATUS(status) == 3 ? "python3 has no open3d module"
                                                               : "open3d_tsdf.py failed (" + cmd + ")";

@@ -58,10 +58,15 @@ std::pair<torch::Tensor, torch::Tensor> lidar_rays(const Frame& f, double lo, do
   return {(p.index_select(0, idx) / r.unsqueeze(1)).contiguous(), r.contiguous()};
 }
 
+// LiDAR frames carry points; RGB-D frames a depth image.
+bool reads_points(const Frame& f) {
+  return f.sensor == SensorKind::kLidar || (f.points.defined() && !f.depth.defined());
+}
+
 }  // namespace
 
 int64_t frame_ray_capacity(const Frame& f) {
-  if (f.sensor == SensorKind::kLidar || (f.points.defined() && !f.depth.defined())) {
+  if (reads_points(f)) {
     return f.points.defined() ? f.points.size(0) : 0;
   }
   return f.depth.defined() ? f.depth.numel() : 0;
@@ -69,7 +74,7 @@ int64_t frame_ray_capacity(const Frame& f) {
 
 void RayBank::add_frame(const Frame& f) {
   std::pair<torch::Tensor, torch::Tensor> rays;
-  if (f.sensor == SensorKind::kLidar || (f.points.defined() && !f.depth.defined())) {
+  if (reads_points(f)) {
     if (!f.points.defined()) {
       throw Error("frame " + std::to_string(f.index) + " (" + f.source + "): LiDAR frame without points");
     }
@@ -121,7 +126,7 @@ void RayBank::append_rays(const torch::Tensor& dirs, const torch::Tensor& depth)
   // A copy of this bank (with_poses) shares the storage: it is never written
   // past the rows both can see, the appending side moves to its own first.
   const bool shared = store_owner_ && store_owner_.use_count() > 1;
-  if (!dir_store_.defined() || need > capacity() || shared) grow_store(std::max(need, need > capacity() ? 2 * capacity() : capacity()));
+  if (!dir_store_.defined() || need > capacity() || shared) grow_store(std::max(need, 2 * capacity()));
   dir_store_.narrow(0, stored_, k).copy_(dirs);
   depth_store_.narrow(0, stored_, k).copy_(depth);
   stored_ = need;
