@@ -1,6 +1,7 @@
 #include "models/encoders/fpt_block.h"
 
 #include <ATen/Parallel.h>
+#include <torch/csrc/autograd/grad_mode.h>
 #include <torch/nn/functional/normalization.h>
 
 #include <unordered_map>
@@ -33,6 +34,50 @@ struct FptKeyHash {
 };
 
 }  // namespace
+
+torch::Tensor neighbour_sum(const torch::Tensor& values, const torch::Tensor& attn, const torch::Tensor& neighbours) {
+  const int64_t n = values.size(0), h = values.size(1), c = values.size(2), k_volume = neighbours.size(1);
+  TORCH_CHECK(values.dim() == 3 && attn.sizes() == torch::IntArrayRef({n, k_volume, h}) && neighbours.size(0) == n,
+              "neighbour_sum: values [N,H,C], attn [N,K,H], neighbours [N,K], got ", values.sizes(), ", ",
+              attn.sizes(), ", ", neighbours.sizes());
+  const bool needs_grad = torch::GradMode::is_enabled() && (values.requires_grad() || attn.requires_grad());
+  if (needs_grad || !values.device().is_cpu()) {
+    const torch::Tensor rows = neighbours.clamp_min(0).t().contiguous();  // [K,N]
+    const torch::Tensor valid = neighbours.ge(0).to(values.scalar_type()).unsqueeze(-1);
+    const torch::Tensor a = attn * valid;
+    // One gather per offset (not per vertex) keeps the working set at [N,H,C].
+    torch::Tensor sum = torch::zeros({n, h, c}, values.options());
+    for (int64_t k = 0; k < k_volume; ++k) {
+      sum = sum + values.index_select(0, rows[k]) * a.select(1, k).unsqueeze(-1);
+    }
+    return sum;
+  }
+  // Inference: one raw pass, no [N,H,C] temporaries per offset.
+  const auto vc = values.contiguous(), ac = attn.contiguous(), nc = neighbours.contiguous();
+  auto sum = torch::zeros({n, h, c}, values.options());
+  AT_DISPATCH_FLOATING_TYPES(values.scalar_type(), "neighbour_sum", [&] {
+    const scalar_t* vp = vc.data_ptr<scalar_t>();
+    const scalar_t* ap = ac.data_ptr<scalar_t>();
+    const int64_t* np = nc.data_ptr<int64_t>();
+    scalar_t* out = sum.data_ptr<scalar_t>();
+    at::parallel_for(0, n, 256, [&](int64_t begin, int64_t end) {
+      for (int64_t i = begin; i < end; ++i) {
+        scalar_t* oi = out + i * h * c;
+        for (int64_t k = 0; k < k_volume; ++k) {
+          const int64_t j = np[i * k_volume + k];
+          if (j < 0) continue;
+          const scalar_t* vj = vp + j * h * c;
+          const scalar_t* aik = ap + (i * k_volume + k) * h;
+          for (int64_t hh = 0; hh < h; ++hh) {
+            const scalar_t w = aik[hh];
+            for (int64_t cc = 0; cc < c; ++cc) oi[hh * c + cc] += w * vj[hh * c + cc];
+          }
+        }
+      }
+    });
+  });
+  return sum;
+}
 
 torch::Tensor hash_neighbours(const torch::Tensor& vertex_ijk, int radius) {
   check_tensor(vertex_ijk, "hash_neighbours: vertex_ijk", {-1, 3}, torch::kInt64);
@@ -135,15 +180,8 @@ torch::Tensor LightweightSelfAttentionImpl::forward(const torch::Tensor& feature
   const torch::Tensor p = F::normalize(rel_pos_.view({kernel_volume_, h, c}), unit);
   // a[i,k,h] = cos(q_i^h, P_k^h), zero where offset k has no vertex (FPT's
   // kernel map simply has no entry there).
-  const torch::Tensor valid = neighbours.ge(0).to(g.scalar_type()).unsqueeze(-1);
-  const torch::Tensor attn = torch::einsum("nhc,khc->nkh", {q, p}) * valid;
-  const torch::Tensor rows = neighbours.clamp_min(0).t().contiguous();  // [K,N]
-  // One gather per offset (not per vertex) keeps the working set at [N,C].
-  torch::Tensor sum = torch::zeros({n, h, c}, g.options());
-  for (int64_t k = 0; k < kernel_volume_; ++k) {
-    sum = sum + v.index_select(0, rows[k]) * attn.select(1, k).unsqueeze(-1);
-  }
-  return out_->forward(sum.view({n, channels_}));
+  const torch::Tensor attn = torch::einsum("nhc,khc->nkh", {q, p});
+  return out_->forward(neighbour_sum(v, attn, neighbours).view({n, channels_}));
 }
 
 FptBlockImpl::FptBlockImpl(FptBlockConfig config) : config_(std::move(config)) {

@@ -47,6 +47,13 @@ namespace higs {
 //             none. Column (2r+1)^3 / 2 (offset 0) is the vertex itself.
 torch::Tensor hash_neighbours(const torch::Tensor& vertex_ijk, int radius = 1);
 
+// out[i,h,:] = sum_k attn[i,k,h] * values[neighbours[i,k],h,:] over the
+// offsets k with a neighbour (neighbours >= 0): the aggregation of FPT's
+// lightweight self-attention. values [N,H,C], attn [N,K,H], neighbours
+// [N,K] int64. Differentiable; without a gradient to record (inference, CPU)
+// one raw pass does it.
+torch::Tensor neighbour_sum(const torch::Tensor& values, const torch::Tensor& attn, const torch::Tensor& neighbours);
+
 struct FptBlockConfig {
   int channels = 256;  // C, input = output width (App. B.2: 256)
   int heads = 8;       // FPT default; C must be a multiple

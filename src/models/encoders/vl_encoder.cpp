@@ -1,5 +1,9 @@
 #include "models/encoders/vl_encoder.h"
 
+#include <ATen/Parallel.h>
+#include <torch/csrc/autograd/grad_mode.h>
+
+#include <algorithm>
 #include <cmath>
 
 #include "core/base/tensor_check.h"
@@ -52,6 +56,33 @@ VleSplat vle_splat(const torch::Tensor& pts, const torch::Tensor& q_flat, int64_
   s.weight = torch::stack(weights, 1).flatten().index_select(0, sel);
   s.rel = torch::stack(rels, 1).reshape({-1, 3}).index_select(0, sel);
   return s;
+}
+
+// pooled[r] = max over pairs k with row[k] = r of emb[point[k]] * weight[k],
+// 0 for rows no pair reaches (the embeddings are >= 0). Threads own channel
+// ranges, so every row is written by one thread per channel.
+torch::Tensor splat_max_pool(const torch::Tensor& emb, const torch::Tensor& point, const torch::Tensor& row,
+                             const torch::Tensor& weight, int64_t rows) {
+  const auto e = emb.contiguous();
+  const int64_t c = e.size(1), pairs = point.size(0);
+  auto pooled = torch::zeros({rows, c}, e.options());
+  const auto pt = point.contiguous(), rw = row.contiguous();
+  const auto wt = weight.contiguous().to(e.scalar_type());
+  AT_DISPATCH_FLOATING_TYPES(e.scalar_type(), "splat_max_pool", [&] {
+    const scalar_t* ep = e.data_ptr<scalar_t>();
+    const scalar_t* wp = wt.data_ptr<scalar_t>();
+    const int64_t* pp = pt.data_ptr<int64_t>();
+    const int64_t* rp = rw.data_ptr<int64_t>();
+    scalar_t* out = pooled.data_ptr<scalar_t>();
+    at::parallel_for(0, c, 16, [&](int64_t c0, int64_t c1) {
+      for (int64_t k = 0; k < pairs; ++k) {
+        const scalar_t* src = ep + pp[k] * c;
+        scalar_t* dst = out + rp[k] * c;
+        for (int64_t j = c0; j < c1; ++j) dst[j] = std::max(dst[j], src[j] * wp[k]);
+      }
+    });
+  });
+  return pooled;
 }
 
 }  // namespace
@@ -118,25 +149,95 @@ VlEncoderImpl::VlEncoderImpl(VlEncoderConfig config) : config_(std::move(config)
   head_out_ = register_module("head_out", torch::nn::Linear(config_.head_hidden, config_.output_dim));
 }
 
-torch::Tensor VlEncoderImpl::forward(const torch::Tensor& points, const torch::Tensor& residual,
-                                     const torch::Tensor& level_index, int64_t rows,
-                                     const Eigen::Vector3d& bounds_min, double voxel_size_m) {
-  const torch::Tensor& w0 = head_out_->weight;
-  const auto opts = w0.options().requires_grad(false);
-  const int64_t channels = config_.fpt.channels;
+torch::Tensor unit_residual(const torch::Tensor& h, const torch::Tensor& targets) {
+  TORCH_CHECK(targets.dim() == 2 && h.dim() == 2 && h.size(1) == targets.size(1) &&
+                  (h.size(0) == targets.size(0) || h.size(0) == 1),
+              "unit_residual: h must be [P,D] or [1,D] for targets [P,D], got ", h.sizes(), " and ",
+              targets.sizes());
+  const auto unit = [](const torch::Tensor& x) { return x / x.norm(2, 1, true).clamp_min(1e-8); };
+  return unit(h) - unit(targets);
+}
+
+bool VlEncoderImpl::inference_only() const {
+  return !is_training() && !torch::GradMode::is_enabled() && head_out_->weight.device().is_cpu();
+}
+
+void VlEncoderImpl::check_level(const torch::Tensor& points, const torch::Tensor& level_index, int64_t rows,
+                                const Eigen::Vector3d& bounds_min, double voxel_size_m) const {
   check_tensor(points, "VlEncoder: points", {-1, 3});
   TORCH_CHECK(points.is_floating_point(), "VlEncoder: points must be floating, got ", points.scalar_type());
-  const int64_t n_points = points.size(0);
-  check_tensor(residual, "VlEncoder: residual", {n_points, config_.feature_dim}, w0.scalar_type());
   check_tensor(level_index, "VlEncoder: level_index", {-1, -1, -1}, torch::kInt32);
-  const int64_t nx = level_index.size(0), ny = level_index.size(1), nz = level_index.size(2);
-  TORCH_CHECK(nx >= 2 && ny >= 2 && nz >= 2, "VlEncoder: level_index needs >= 2 vertices per axis, got ",
-              level_index.sizes());
+  TORCH_CHECK(level_index.size(0) >= 2 && level_index.size(1) >= 2 && level_index.size(2) >= 2,
+              "VlEncoder: level_index needs >= 2 vertices per axis, got ", level_index.sizes());
   TORCH_CHECK(rows >= 0, "VlEncoder: rows must be >= 0, got ", rows);
   TORCH_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0, "VlEncoder: voxel_size_m must be > 0, got ",
               voxel_size_m);
   TORCH_CHECK(bounds_min.allFinite(), "VlEncoder: bounds_min must be finite");
-  if (rows == 0) return torch::zeros({0, config_.output_dim}, w0.options());
+}
+
+torch::Tensor VlEncoderImpl::forward(const torch::Tensor& points, const torch::Tensor& residual,
+                                     const torch::Tensor& level_index, int64_t rows,
+                                     const Eigen::Vector3d& bounds_min, double voxel_size_m) {
+  check_level(points, level_index, rows, bounds_min, voxel_size_m);
+  check_tensor(residual, "VlEncoder: residual", {points.size(0), config_.feature_dim},
+               head_out_->weight.scalar_type());
+  if (rows == 0) return torch::zeros({0, config_.output_dim}, head_out_->weight.options());
+  // 1. Point MLP (App. B.2).
+  torch::Tensor emb = torch::zeros({0, config_.fpt.channels}, head_out_->weight.options());
+  if (points.size(0) > 0) {
+    emb = residual;
+    for (size_t l = 0; l < point_linear_.size(); ++l) {
+      emb = torch::relu(point_norm_[l]->forward(point_linear_[l]->forward(emb)));
+    }
+  }
+  return encode_vertices(points, emb, level_index, rows, bounds_min, voxel_size_m);
+}
+
+torch::Tensor VlEncoderImpl::forward_residual(const torch::Tensor& points, const torch::Tensor& h,
+                                              const torch::Tensor& targets, const torch::Tensor& target_rows,
+                                              const torch::Tensor& level_index, int64_t rows,
+                                              const Eigen::Vector3d& bounds_min, double voxel_size_m) {
+  const int64_t n_points = points.dim() == 2 ? points.size(0) : -1;
+  if (target_rows.defined()) {
+    check_tensor(target_rows, "VlEncoder: target_rows", {n_points}, torch::kInt64);
+    TORCH_CHECK(n_points == 0 || (target_rows.min().item<int64_t>() >= 0 &&
+                                  target_rows.max().item<int64_t>() < targets.size(0)),
+                "VlEncoder: target_rows must index the ", targets.size(0), " rows of the target table");
+  }
+  if (!inference_only() || n_points == 0) {
+    const torch::Tensor y = target_rows.defined() ? targets.index_select(0, target_rows) : targets;
+    return forward(points, unit_residual(h, y), level_index, rows, bounds_min, voxel_size_m);
+  }
+  check_level(points, level_index, rows, bounds_min, voxel_size_m);
+  const auto dtype = head_out_->weight.scalar_type();
+  check_tensor(targets, "VlEncoder: targets", {target_rows.defined() ? -1 : n_points, config_.feature_dim}, dtype);
+  TORCH_CHECK(h.dim() == 2 && (h.size(0) == 1 || h.size(0) == n_points) && h.size(1) == config_.feature_dim &&
+                  h.scalar_type() == dtype,
+              "VlEncoder: h must be [1 or P, ", config_.feature_dim, "] of the module's type, got ", h.sizes());
+  if (rows == 0) return torch::zeros({0, config_.output_dim}, head_out_->weight.options());
+  // Layer 0 on the parts: W (h/|h| - y/|y|) = (W h)/|h| - (W y)/|y|; W y once
+  // per table row. BatchNorm (eval) folded into a scale and shift, ReLU in place.
+  const auto inverse_norm = [](const torch::Tensor& x) { return x.norm(2, 1, true).clamp_min(1e-8).reciprocal(); };
+  const auto& w_first = point_linear_[0]->weight;
+  torch::Tensor emb = targets.matmul(w_first.t()).mul_(inverse_norm(targets)).neg_();
+  if (target_rows.defined()) emb = emb.index_select(0, target_rows);
+  emb.add_(h.matmul(w_first.t()).mul_(inverse_norm(h)));
+  for (size_t l = 0; l < point_linear_.size(); ++l) {
+    if (l > 0) emb = emb.matmul(point_linear_[l]->weight.t());
+    const auto& bn = point_norm_[l];
+    const auto scale = bn->weight * (bn->running_var + bn->options.eps()).rsqrt();
+    emb.mul_(scale).add_(bn->bias + (point_linear_[l]->bias - bn->running_mean) * scale).relu_();
+  }
+  return encode_vertices(points, emb, level_index, rows, bounds_min, voxel_size_m);
+}
+
+torch::Tensor VlEncoderImpl::encode_vertices(const torch::Tensor& points, const torch::Tensor& emb,
+                                             const torch::Tensor& level_index, int64_t rows,
+                                             const Eigen::Vector3d& bounds_min, double voxel_size_m) {
+  const torch::Tensor& w0 = head_out_->weight;
+  const auto opts = w0.options().requires_grad(false);
+  const int64_t channels = config_.fpt.channels;
+  const int64_t nx = level_index.size(0), ny = level_index.size(1), nz = level_index.size(2);
 
   // Allocated vertices: lattice coordinates of every feature row.
   const torch::Tensor q_flat = level_index.to(w0.device()).reshape({-1}).to(torch::kInt64);
@@ -156,23 +257,18 @@ torch::Tensor VlEncoderImpl::forward(const torch::Tensor& points, const torch::T
   const VleSplat s =
       vle_splat(points.to(w0.options()), q_flat, nx, ny, nz, bounds_min, voxel_size_m);
 
-  // 1. Point MLP (App. B.2).
-  torch::Tensor emb = residual;
-  if (n_points == 0) {
-    emb = torch::zeros({0, channels}, w0.options());
-  } else {
-    for (size_t l = 0; l < point_linear_.size(); ++l) {
-      emb = torch::relu(point_norm_[l]->forward(point_linear_[l]->forward(emb)));
-    }
-  }
   // 2. Trilinear splat + max pool per vertex. The embeddings are >= 0 (ReLU),
   // so the zero rows of vertices no point reached are the pool's identity.
   // scatter_reduce "amax" has autograd in torch 1.13 (the gradient goes to
-  // the maximal entries, split evenly between ties).
-  const torch::Tensor contrib = emb.index_select(0, s.point) * s.weight.unsqueeze(1);
-  const torch::Tensor pooled = torch::zeros({rows, channels}, w0.options())
-                                   .scatter_reduce(0, s.row.unsqueeze(1).expand({-1, channels}), contrib,
-                                                   "amax", /*include_self=*/false);
+  // the maximal entries, split evenly between ties); inference takes one raw
+  // pass without the [pairs, C] products.
+  const torch::Tensor pooled =
+      emb.size(0) == 0 ? torch::zeros({rows, channels}, w0.options())
+      : inference_only() ? splat_max_pool(emb, s.point, s.row, s.weight, rows)
+                         : torch::zeros({rows, channels}, w0.options())
+                               .scatter_reduce(0, s.row.unsqueeze(1).expand({-1, channels}),
+                                               emb.index_select(0, s.point) * s.weight.unsqueeze(1), "amax",
+                                               /*include_self=*/false);
   // 3. Centroid offset (c_i - v_i) / voxel as a trilinear-weighted mean.
   const torch::Tensor w_sum = torch::zeros({rows}, w0.options()).index_add(0, s.row, s.weight);
   const torch::Tensor rel_sum =

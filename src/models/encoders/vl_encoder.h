@@ -67,9 +67,29 @@ class VlEncoderImpl : public torch::nn::Module {
                         const torch::Tensor& level_index, int64_t rows,
                         const Eigen::Vector3d& bounds_min, double voxel_size_m);
 
+  // The same encoder on the residual given by its parts (Sec. 3.2):
+  // r_j = h_j / |h_j| - y_j / |y_j|, h [P, feature_dim] or one row shared by
+  // every point; y_j = targets[j] ([P, feature_dim]) or, with target_rows
+  // ([P] int64) defined, y_j = targets[target_rows[j]] of a table (one row
+  // per mask). Equals forward(points, unit_residual(h, y), ...). In
+  // inference (eval mode, no gradient recorded, CPU) the first layer is
+  // applied to h and to the table rows separately, so neither the residual
+  // nor the per-point targets are formed, BatchNorm is folded into the
+  // layers, and the max-pool is one raw pass.
+  torch::Tensor forward_residual(const torch::Tensor& points, const torch::Tensor& h, const torch::Tensor& targets,
+                                 const torch::Tensor& target_rows, const torch::Tensor& level_index, int64_t rows,
+                                 const Eigen::Vector3d& bounds_min, double voxel_size_m);
   const VlEncoderConfig& config() const { return config_; }
 
  private:
+  bool inference_only() const;
+  void check_level(const torch::Tensor& points, const torch::Tensor& level_index, int64_t rows,
+                   const Eigen::Vector3d& bounds_min, double voxel_size_m) const;
+  // Steps 2-5 from the point embeddings [P, fpt.channels].
+  torch::Tensor encode_vertices(const torch::Tensor& points, const torch::Tensor& emb,
+                                const torch::Tensor& level_index, int64_t rows, const Eigen::Vector3d& bounds_min,
+                                double voxel_size_m);
+
   VlEncoderConfig config_;
   std::vector<torch::nn::Linear> point_linear_;
   std::vector<torch::nn::BatchNorm1d> point_norm_;
@@ -78,6 +98,11 @@ class VlEncoderImpl : public torch::nn::Module {
 };
 
 TORCH_MODULE(VlEncoder);
+
+// The encoder's input (Sec. 3.2, "visual-language residuals"): h / |h| - y / |y|
+// row-wise, norms clamped at 1e-8; h [P,D] or one row [1,D]. Only directions
+// count (the cosine cost), so external CLIP tables need not be unit.
+torch::Tensor unit_residual(const torch::Tensor& h, const torch::Tensor& targets);
 
 // Encoder weight files (models/io/module_file.h, kind "vl_encoder").
 void save_vl_encoder(const std::string& path, VlEncoder& encoder);

@@ -201,7 +201,8 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
     std::vector<VlEncoder> enc = vl.encoders;
     for (auto& e : enc) e->eval();
     const VlEncoding e =
-        encode_vl_levels(out.vl_grid, vl_decoder, enc, vl.features->points(), vl.features->targets(), false);
+        encode_vl_levels(out.vl_grid, vl_decoder, enc, vl.features->points(), vl.features->feature_table(), false,
+                         vl.features->target_rows());
     for (int l = 0; l < out.vl_grid->num_levels(); ++l) out.vl_grid->set_level(l, e.features[size_t(l)], out.vl_grid->level_index(l));
     out.timings.encoder_s += seconds_since(t0);
   }

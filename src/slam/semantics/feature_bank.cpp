@@ -117,6 +117,16 @@ torch::Tensor FeatureBank::targets() const {
   return features_.index_select(0, rows_t_);
 }
 
+const torch::Tensor& FeatureBank::feature_table() const {
+  consolidate();
+  return features_;
+}
+
+const torch::Tensor& FeatureBank::target_rows() const {
+  consolidate();
+  return rows_t_;
+}
+
 const torch::Tensor& FeatureBank::held_out_points() const {
   consolidate();
   return held_points_;

@@ -42,6 +42,10 @@ class FeatureBank {
   const torch::Tensor& points() const;
   // Targets of every mapping point, [N,D] (materialised on demand).
   torch::Tensor targets() const;
+  // The same without expanding them: targets() = feature_table()[target_rows()],
+  // one table row per mask (or per pixel of a dense feature map), rows [N] int64.
+  const torch::Tensor& feature_table() const;
+  const torch::Tensor& target_rows() const;
   // The held-out points, their targets [H,D] and labels [H] int32.
   const torch::Tensor& held_out_points() const;
   torch::Tensor held_out_targets() const;

@@ -10,19 +10,20 @@
 namespace higs {
 
 VlEncoding encode_vl_levels(const HierarchicalGrid& grid, VlDecoder& decoder, std::vector<VlEncoder>& encoders,
-                            const torch::Tensor& points, const torch::Tensor& targets, bool with_costs) {
+                            const torch::Tensor& points, const torch::Tensor& targets, bool with_costs,
+                            const torch::Tensor& target_rows) {
   const GridSpec& spec = grid->spec();
   if (int(encoders.size()) != spec.num_levels()) {
     throw Error("encode_vl_levels: " + std::to_string(encoders.size()) + " VL encoders for a " +
                 std::to_string(spec.num_levels()) + "-level VL grid");
   }
   check_tensor(points, "points", {-1, 3}, torch::kFloat32);
-  check_tensor(targets, "targets", {points.size(0), decoder->config().output_dim}, torch::kFloat32);
+  check_tensor(targets, "targets", {target_rows.defined() ? -1 : points.size(0), decoder->config().output_dim},
+               torch::kFloat32);
+  if (target_rows.defined()) check_tensor(target_rows, "target_rows", {points.size(0)}, torch::kInt64);
   for (const auto& ls : spec.levels) {
     if (!ls.sparse) throw Error("encode_vl_levels: VL levels must be sparse");
   }
-  // Directions only (the cosine cost): external CLIP tables need not be unit.
-  const auto unit_targets = targets / targets.norm(2, 1, true).clamp_min(1e-8);
   VlEncoding out;
   std::vector<torch::Tensor> feats, index;
   for (int l = 0; l < spec.num_levels(); ++l) {
@@ -37,13 +38,15 @@ VlEncoding encode_vl_levels(const HierarchicalGrid& grid, VlDecoder& decoder, st
     }
     // Residual of the levels before l (Eq. 14-16 for VL: decoded minus target).
     // Level 0 sees zero features everywhere: one decoder row serves all points.
-    const auto h = l == 0 ? decoder->forward(torch::zeros({1, spec.total_feature_dim()})).expand({points.size(0), -1})
+    // Directions only (unit_residual): external CLIP tables need not be unit.
+    const auto h = l == 0 ? decoder->forward(torch::zeros({1, spec.total_feature_dim()}))
                           : decoder->forward(grid_query(points, spec, feats, index));
-    const auto residual = h / h.norm(2, 1, true).clamp_min(1e-8) - unit_targets;
-    feats[size_t(l)] = encoders[size_t(l)]->forward(points, residual, index[size_t(l)], grid->num_feature_rows(l),
-                                                    spec.bounds_min, spec.levels[size_t(l)].voxel_size_m);
+    feats[size_t(l)] = encoders[size_t(l)]->forward_residual(points, h, targets, target_rows, index[size_t(l)],
+                                                             grid->num_feature_rows(l), spec.bounds_min,
+                                                             spec.levels[size_t(l)].voxel_size_m);
     if (with_costs) {
-      out.costs.push_back(cosine_feature_loss(decoder->forward(grid_query(points, spec, feats, index)), targets));
+      const auto y = target_rows.defined() ? targets.index_select(0, target_rows) : targets;
+      out.costs.push_back(cosine_feature_loss(decoder->forward(grid_query(points, spec, feats, index)), y));
     }
   }
   out.features = feats;

@@ -25,9 +25,13 @@ struct VlEncoding {
 // points [P,3] float32 grid frame, targets [P,D] float32; one encoder per
 // level. Throws higs::Error when the counts or widths do not match.
 // with_costs = false (mapping) skips the per-level costs: one decoder pass
-// per level after the first instead of two per level.
+// per level after the first instead of two per level. With target_rows
+// ([P] int64) defined, targets is a table and point j's target is
+// targets[target_rows[j]] (FeatureBank::feature_table / target_rows: per-mask
+// features are then never expanded to every point).
 VlEncoding encode_vl_levels(const HierarchicalGrid& grid, VlDecoder& decoder, std::vector<VlEncoder>& encoders,
-                            const torch::Tensor& points, const torch::Tensor& targets, bool with_costs = true);
+                            const torch::Tensor& points, const torch::Tensor& targets, bool with_costs = true,
+                            const torch::Tensor& target_rows = {});
 
 // "vl_encoder_l<level + 1>.pt" and the encoders DIR/vl_encoder_l1.pt .. l<levels>.pt.
 std::string vl_encoder_file_name(size_t level);

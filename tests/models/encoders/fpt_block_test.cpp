@@ -124,6 +124,23 @@ TEST(FptBlock, AttentionLayerMatchesPerVertexReference) {
   EXPECT_LT(fpt_max_abs_diff(fast, fpt_reference_lsa(layer, f, s.offset, s.neighbours, 3)), 1e-12);
 }
 
+TEST(FptBlock, TheRawNeighbourSumMatchesTheGatherLoop) {
+  torch::manual_seed(5);
+  const int64_t n = 200;
+  const torch::Tensor ijk = torch::randint(0, 7, {n, 3}, torch::kInt64);
+  const torch::Tensor unique_ijk = std::get<0>(torch::unique_dim(ijk, 0));
+  const torch::Tensor nb = hash_neighbours(unique_ijk, 1);
+  const int64_t m = unique_ijk.size(0);
+  for (const auto dtype : {torch::kFloat32, torch::kFloat64}) {
+    const torch::Tensor v = torch::randn({m, 4, 8}, dtype), a = torch::randn({m, 27, 4}, dtype);
+    const torch::Tensor reference = neighbour_sum(v.clone().requires_grad_(true), a, nb).detach();
+    torch::NoGradGuard no_grad;
+    const torch::Tensor fast = neighbour_sum(v, a, nb);
+    EXPECT_TRUE(torch::allclose(fast, reference, 1e-5, dtype == torch::kFloat32 ? 1e-5 : 1e-12));
+  }
+  EXPECT_THROW(neighbour_sum(torch::randn({m, 4, 8}), torch::randn({m, 26, 4}), nb), c10::Error);
+}
+
 TEST(FptBlock, IsPermutationEquivariantOverVertices) {
   torch::manual_seed(2);
   FptBlockConfig c;

@@ -127,6 +127,53 @@ TEST(VlEncoder, MaxPoolingIgnoresDuplicatedPoints) {
   EXPECT_LT((vle_run(e, d) - f).abs().max().item<float>(), 1e-6f);
 }
 
+TEST(VlEncoder, TheInferencePathOnResidualPartsMatchesTheReference) {
+  // forward_residual in inference (parts-wise first layer, folded
+  // BatchNorm, raw max-pool) against forward on the formed residual with
+  // autograd on (the training path), for a shared h row and per-point h.
+  torch::manual_seed(7);
+  VlEncoder e(vle_small_config());
+  {  // BatchNorm statistics away from 0 / 1, as after training.
+    torch::NoGradGuard no_grad;
+    for (const auto& b : e->named_buffers()) {
+      if (b.key().find("running_mean") != std::string::npos) b.value().normal_(0, 0.5);
+      if (b.key().find("running_var") != std::string::npos) b.value().uniform_(0.5, 2.0);
+    }
+  }
+  e->eval();
+  const VleScene s = vle_scene(300, 16);
+  const torch::Tensor targets = torch::randn({300, 16}) * 2;
+  // Per-point targets and the same targets as a table of 40 rows.
+  const torch::Tensor table = torch::randn({40, 16}) * 2;
+  const torch::Tensor table_rows = torch::randint(0, 40, {300}, torch::kInt64);
+  const torch::Tensor per_point = table.index_select(0, table_rows);
+  for (const torch::Tensor& h : {torch::randn({1, 16}), torch::randn({300, 16})}) {
+    const torch::Tensor reference = vle_run_with(e, s, unit_residual(h, per_point));
+    for (const bool as_table : {false, true}) {
+      const torch::Tensor& y = as_table ? table : per_point;
+      const torch::Tensor r = as_table ? table_rows : torch::Tensor();
+      torch::Tensor fast;
+      {
+        torch::NoGradGuard no_grad;
+        fast = e->forward_residual(s.points, h, y, r, s.index, s.rows, s.bounds_min, s.voxel);
+      }
+      ASSERT_EQ(fast.sizes(), reference.sizes());
+      EXPECT_LT((fast - reference).abs().max().item<float>(), 1e-5f * (1 + reference.abs().max().item<float>()));
+      // With a gradient to record, forward_residual is the reference itself.
+      EXPECT_TRUE(torch::equal(e->forward_residual(s.points, h, y, r, s.index, s.rows, s.bounds_min, s.voxel),
+                               reference));
+    }
+  }
+  torch::NoGradGuard no_grad;
+  EXPECT_THROW(e->forward_residual(s.points, torch::randn({2, 16}), per_point, {}, s.index, s.rows, s.bounds_min,
+                                   s.voxel),
+               c10::Error);
+  EXPECT_THROW(e->forward_residual(s.points, torch::randn({1, 16}), table, table_rows + 1, s.index, s.rows,
+                                   s.bounds_min, s.voxel),
+               c10::Error);
+  EXPECT_THROW(unit_residual(torch::randn({2, 16}), per_point), c10::Error);
+}
+
 TEST(VlEncoder, GradientsReachEveryParameter) {
   torch::manual_seed(4);
   VlEncoder e(vle_small_config());

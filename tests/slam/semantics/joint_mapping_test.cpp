@@ -97,6 +97,13 @@ TEST(VlEncoderInit, ShippedEncodersBeatZeroFeaturesOnAHeldOutRoom) {
   const VlEncoding e = encode_vl_levels(grid, decoder, encoders, bank.points(), bank.targets());
   ASSERT_EQ(e.features.size(), 2u);
   EXPECT_EQ(e.features[1].size(0), grid->num_feature_rows(1));
+  // The per-mask table with its rows (as mapping passes them) gives the same features.
+  const VlEncoding t =
+      encode_vl_levels(grid, decoder, encoders, bank.points(), bank.feature_table(), true, bank.target_rows());
+  for (size_t l = 0; l < 2; ++l) {
+    EXPECT_LT((t.features[l] - e.features[l]).abs().max().item<float>(), 1e-4f) << l;
+    EXPECT_NEAR(t.costs[l].item<double>(), e.costs[l].item<double>(), 1e-5) << l;
+  }
   std::vector<torch::Tensor> index{grid->level_index(0), grid->level_index(1)};
   auto held_cos = [&](const std::vector<torch::Tensor>& f) {
     const auto pred = decoder->forward(grid_query(bank.held_out_points(), grid->spec(), f, index));
