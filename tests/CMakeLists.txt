@@ -55,7 +55,7 @@ higs_add_test_executable(test_models higs_models
 higs_add_test_executable(test_slam higs_slam
   SOURCES
     slam/sdf/fused_sdf_cost_test.cpp slam/sdf/row_adam_test.cpp slam/sdf/sdf_fit_test.cpp slam/sdf/sdf_loss_test.cpp slam/sdf/sdf_sampling_test.cpp
-    slam/semantics/feature_lifting_test.cpp slam/semantics/joint_mapping_test.cpp
+    slam/semantics/feature_lifting_test.cpp slam/semantics/fused_vl_cost_test.cpp slam/semantics/joint_mapping_test.cpp
     slam/mapping/grid_builder_test.cpp slam/mapping/local_mapper_test.cpp
     slam/mapping/sdf_encoder_init_test.cpp
     slam/tracking/frame_tracker_test.cpp slam/tracking/point_icp_test.cpp slam/tracking/trust_region_test.cpp

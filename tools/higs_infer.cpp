@@ -4,7 +4,7 @@
 #include "core/base/runtime.h"
 
 int main(int argc, char** argv) {
-  higs::use_passive_openmp_wait(argv);
+  higs::use_passive_thread_waits(argv);
   CLI::App app{"HIGS: hierarchical implicit grids for joint geometric and semantic 3D mapping"};
   app.name("higs_infer");
   higs::cli::AppState state;

@@ -4,7 +4,7 @@
 #include "core/base/runtime.h"
 
 int main(int argc, char** argv) {
-  higs::use_passive_openmp_wait(argv);
+  higs::use_passive_thread_waits(argv);
   CLI::App app{"HIGS training: decoders, encoders and the grounding network"};
   app.name("higs_train");
   higs::cli::AppState state;

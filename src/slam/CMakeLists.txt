@@ -6,7 +6,7 @@
 higs_add_library(higs_slam
   SOURCES
     sdf/fused_sdf_cost.cpp sdf/observed_grid.cpp sdf/ray_bank.cpp sdf/row_adam.cpp sdf/sdf_fit.cpp sdf/sdf_loss.cpp sdf/sdf_sampling.cpp
-    semantics/feature_bank.cpp semantics/feature_lifting.cpp semantics/vl_encoder_init.cpp semantics/vl_loss.cpp semantics/vl_mapping.cpp
+    semantics/feature_bank.cpp semantics/feature_lifting.cpp semantics/fused_vl_cost.cpp semantics/vl_encoder_init.cpp semantics/vl_loss.cpp semantics/vl_mapping.cpp
     mapping/grid_builder.cpp mapping/local_mapper.cpp
     mapping/sdf_encoder_init.cpp mapping/sdf_map_run.cpp
     tracking/frame_tracker.cpp tracking/odometry_source.cpp tracking/trust_region.cpp

@@ -5,7 +5,7 @@
 #include "core/base/runtime.h"
 
 int main(int argc, char** argv) {
-  higs::use_passive_openmp_wait(argv);
+  higs::use_passive_thread_waits(argv);
   higs::configure_allocator();
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();

@@ -36,6 +36,14 @@ struct Query {
   int target = -1;
 };
 
+// Mean score of the query points inside an object's box (-2 when none is).
+double mean_score_in_box(const torch::Tensor& points, const torch::Tensor& scores, const higs::ObjectBox& o) {
+  const torch::Tensor lo = torch::tensor({o.min.x(), o.min.y(), o.min.z()}, torch::kFloat32);
+  const torch::Tensor hi = torch::tensor({o.max.x(), o.max.y(), o.max.z()}, torch::kFloat32);
+  const torch::Tensor inside = (points.ge(lo) & points.le(hi)).all(1);
+  return inside.any().item<bool>() ? scores.index({inside}).mean().item<double>() : -2.0;
+}
+
 std::vector<Query> room_queries(const higs::SynthDataset& ds) {
   std::map<std::string, int> per_cat, per_cat_col;
   const auto& objects = ds.ground_truth()->objects;
@@ -64,11 +72,18 @@ int main(int argc, char** argv) {
   int64_t frames = 100;
   int epochs = 20;
   double voxel_m = 0.05;
+  int64_t vl_points_per_frame = higs::VlMappingConfig{}.points_per_frame;
+  std::string init = "full";
   higs::bench::BenchOptions bo;
   app.add_option("--seeds", seeds, "held-out synthetic room seeds")->capture_default_str();
   app.add_option("--frames", frames, "frames per room")->capture_default_str();
   app.add_option("--epochs", epochs, "mapping epochs")->capture_default_str();
   app.add_option("--voxel", voxel_m, "downsampling of the raw cloud and the query points (m)")->capture_default_str();
+  app.add_option("--vl-points-per-frame", vl_points_per_frame, "lifted points per frame and mapping step (map.mapping.vl.points_per_frame)")
+      ->capture_default_str();
+  app.add_option("--init", init, "initialisation of the joint maps: full, no-e or no-ed (no-ed trains both decoders with each map)")
+      ->check(CLI::IsMember({"full", "no-e", "no-ed"}))
+      ->capture_default_str();
   higs::bench::add_bench_options(app, bo);
   return higs::bench::run_bench(app, bo, argc, argv, [&] {
     using namespace higs;
@@ -77,6 +92,8 @@ int main(int argc, char** argv) {
     SdfMapRunConfig mc;
     mc.mapping.epochs = epochs;
     mc.mapping.vl.semantics = "on";
+    mc.mapping.vl.points_per_frame = vl_points_per_frame;
+    mc.mapping.initialisation = init;
     const auto encoders = load_sdf_encoders(cli::sdf_encoder_dir_or_shipped("", 2), 2);
     const auto vl_encoders =
         load_vl_encoders(std::filesystem::path(cli::default_weights_path("vl_decoder.pt")).parent_path().string(), 2);
@@ -130,16 +147,32 @@ int main(int argc, char** argv) {
       const auto unit = [](const torch::Tensor& f) { return f / f.norm(2, 1, true).clamp_min(1e-8); };
       const torch::Tensor raw_unit = unit(raw_features), our_unit = unit(our_features);
       std::map<std::string, std::map<std::string, higs::GroundingTally>> room_tally;
+      Json per_query = Json::array();
       for (const auto& q : queries) {
+        Json record = {{"text", q.text}, {"type", q.type}, {"target", q.target}};
         const torch::Tensor text = table.text_embedding(q.text);
         const ObjectBox& gt = *boxes.at(q.target);
         for (const auto& [input, f] : {std::pair<std::string, torch::Tensor>{"raw", raw_unit}, {"ours", our_unit}}) {
-          const FreeGroundingResult g = ground_scored(raw_points, f.matmul(text / text.norm()), gc);
+          const torch::Tensor scores = f.matmul(text / text.norm());
+          const FreeGroundingResult g = ground_scored(raw_points, scores, gc);
+          if (q.type == "category+colour") {
+            // How far the target's mean score stands above the best other
+            // object of its category (a colour the field must tell apart).
+            double best_other = -2;
+            for (const auto& o : ds.ground_truth()->objects) {
+              if (o.instance_id != gt.instance_id && o.category == gt.category) {
+                best_other = std::max(best_other, mean_score_in_box(raw_points, scores, o));
+              }
+            }
+            record[input + "_colour_margin"] = mean_score_in_box(raw_points, scores, gt) - best_other;
+          }
           const double iou = g.boxes.empty() ? 0.0 : box_iou(g.boxes[0].min, g.boxes[0].max, gt.min, gt.max);
           tally[input][q.type].add(iou);
           tally[input]["all"].add(iou);
           room_tally[input][q.type].add(iou);
+          record[input + "_iou"] = iou;
         }
+        per_query.push_back(record);
       }
       Json rt;
       for (const auto& [input, types] : room_tally)
@@ -151,7 +184,8 @@ int main(int argc, char** argv) {
                        {"joint_mapping_s", map_s},
                        {"sdf_only_mapping_s", sdf_s},
                        {"vl_mean_cos_sim", r.metrics["vl"]["mean_cos_sim"]},
-                       {"results", rt}});
+                       {"results", rt},
+                       {"queries", per_query}});
       std::printf("room %llu: %lld query points, raw %.1f MB, ours %.2f MB, %zu queries, mapping %.1f s "
                   "(SDF only %.1f s), VL cos-sim %.3f\n",
                   static_cast<unsigned long long>(seed), static_cast<long long>(raw_points.size(0)), raw_bytes / 1e6,
@@ -179,6 +213,8 @@ int main(int argc, char** argv) {
                                        {"frames", frames},
                                        {"epochs", epochs},
                                        {"voxel_m", voxel_m},
+                                       {"vl_points_per_frame", vl_points_per_frame},
+                                       {"init", init},
                                        {"grounding", gc.to_json()},
                                        {"results", results},
                                        {"raw_mb_per_room", raw_mb / nr},

@@ -39,7 +39,7 @@ void add_bench_options(CLI::App& app, BenchOptions& options) {
 
 int run_bench(CLI::App& app, const BenchOptions& options, int argc, char** argv,
               const std::function<int()>& body) {
-  use_passive_openmp_wait(argv);  // before any OpenMP work (core/base/runtime.h)
+  use_passive_thread_waits(argv);  // before any OpenMP work (core/base/runtime.h)
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

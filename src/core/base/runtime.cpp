@@ -7,6 +7,7 @@
 
 #include <cstdlib>
 #include <thread>
+#include <utility>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -36,11 +37,18 @@ bool configure_allocator() {
 #endif
 }
 
-void use_passive_openmp_wait(char** argv) {
-  if (std::getenv("OMP_WAIT_POLICY") != nullptr || argv == nullptr) return;
-  ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
-  ::execv("/proc/self/exe", argv);
-  // execv failed (no /proc): carry on with the default policy.
+void use_passive_thread_waits(char** argv) {
+  if (argv == nullptr) return;
+  bool changed = false;
+  for (const auto& [name, value] : {std::pair<const char*, const char*>{"OMP_WAIT_POLICY", "PASSIVE"},
+                                    {"OPENBLAS_THREAD_TIMEOUT", "4"}}) {
+    if (std::getenv(name) == nullptr) {
+      ::setenv(name, value, 1);
+      changed = true;
+    }
+  }
+  if (changed) ::execv("/proc/self/exe", argv);
+  // execv failed (no /proc): carry on with the libraries' defaults.
 }
 
 int configure_threads(int threads) {

@@ -23,17 +23,23 @@ const char* allocator_name();
 // C library rejected them (non-glibc builds do nothing and return false).
 bool configure_allocator();
 
-// OpenMP wait policy. libgomp's default lets idle worker threads spin and
-// call sched_yield between parallel regions; on a virtual machine each
-// yield is a costly trap, and local SLAM runs thousands of small parallel
-// regions per second. Measured on 12 frames of synth:1 with 2 threads:
-// tracking 204 ms per frame with the active policy, 82 ms with the passive
-// one (1 thread: 118 ms); keyframe mapping 279 ms vs 174 ms. libgomp reads
-// the policy once, at load time, so when OMP_WAIT_POLICY is unset this sets
-// it to PASSIVE and re-executes the program (/proc/self/exe) with the same
-// arguments; a user's own OMP_WAIT_POLICY is left alone. Call first thing in
-// main(); returns only when no re-execution happened (or it failed).
-void use_passive_openmp_wait(char** argv);
+// Idle worker threads of OpenMP and OpenBLAS. libgomp's default lets idle
+// worker threads spin and call sched_yield between parallel regions; on a
+// virtual machine each yield is a costly trap, and local SLAM runs
+// thousands of small parallel regions per second. Measured on 12 frames of
+// synth:1 with 2 threads: tracking 204 ms per frame with the active policy,
+// 82 ms with the passive one (1 thread: 118 ms); keyframe mapping 279 ms vs
+// 174 ms. OpenBLAS's own (pthread) workers spin for 2^28 cycles after each
+// product by default (OPENBLAS_THREAD_TIMEOUT = 28), competing with the
+// OpenMP threads that run our kernels between two products: joint SDF + VL
+// mapping of synth:0 took 3.83 s with the default, 3.35 s with 2^4 cycles
+// (SDF-only mapping, which calls OpenBLAS little, 1.91 s either way). Both
+// libraries read these settings once, at load time, so when
+// OMP_WAIT_POLICY or OPENBLAS_THREAD_TIMEOUT is unset this sets it (PASSIVE,
+// 4) and re-executes the program (/proc/self/exe) with the same arguments;
+// a user's own values are left alone. Call first thing in main(); returns
+// only when no re-execution happened (or it failed).
+void use_passive_thread_waits(char** argv);
 
 // Sets torch's intra-op thread count: threads > 0 as given, 0 = all cores.
 // Returns the count in effect.

@@ -34,6 +34,8 @@ class VlDecoderImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& features);
 
   const VlDecoderConfig& config() const { return config_; }
+  // The linear layers in order; ReLU follows every one but the last.
+  const std::vector<torch::nn::Linear>& layers() const { return layers_; }
 
  private:
   VlDecoderConfig config_;

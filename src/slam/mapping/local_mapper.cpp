@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "core/base/error.h"
 #include "core/base/clock.h"
@@ -12,6 +13,7 @@
 #include "slam/sdf/observed_grid.h"
 #include "slam/sdf/row_adam.h"
 #include "slam/mapping/sdf_encoder_init.h"
+#include "slam/semantics/fused_vl_cost.h"
 #include "slam/semantics/vl_encoder_init.h"
 #include "slam/semantics/vl_loss.h"
 #include "slam/sdf/fused_sdf_cost.h"
@@ -228,11 +230,15 @@ LocalMappingResult map_local(const RayBank& bank, SdfDecoder decoder, const Loca
       for (int l = 0; l < spec.num_levels(); ++l) grid->set_level_enabled(l, was[l]);
     };
   }
+  std::optional<FusedVlCost> fused_vl;
   if (map_vl) {
     // L = L_sdf + weight * L_vl over lifted points of the step's frames.
+    // The fused cost reads the bank's per-mask table, precomputed once.
+    if (c.fused_cost && !train_decoder) fused_vl.emplace(*vl_decoder, vl.features->feature_table());
     hooks.extra_cost = [&](const torch::Tensor& ids, at::Generator& gen) {
       const VlSamples s = vl.features->sample(ids, c.vl.points_per_frame, gen);
-      return c.vl.weight * cosine_feature_loss(vl_decoder->forward(out.vl_grid->query(s.points)), s.targets);
+      const torch::Tensor f = out.vl_grid->query(s.points);
+      return c.vl.weight * (fused_vl ? (*fused_vl)(f, s.rows) : cosine_feature_loss(vl_decoder->forward(f), s.targets));
     };
   }
   fit_sdf(bank, cost, opt, c, observed, "map", out, out.timings, hooks);

@@ -59,10 +59,11 @@ struct LocalMappingConfig : SdfFitSchedule {
   // Chamfer-L1 on the demo room, see row_adam.h). The VL grid has its own
   // key (vl.optimiser); decoders trained with the map always get "adam".
   std::string grid_optimiser = "adam";
-  // The step's SDF cost through the frozen decoder as one fused op
-  // (slam/sdf/fused_sdf_cost.h; same values as the autograd path up to
-  // summation order). false = decoder and cost as separate autograd ops.
-  // "no-ed" trains the decoder and always takes the autograd path.
+  // The step's SDF cost and VL cost through the frozen decoders as fused ops
+  // (slam/sdf/fused_sdf_cost.h, slam/semantics/fused_vl_cost.h; same values
+  // as the autograd path up to rounding). false = decoders and costs as
+  // separate autograd ops. "no-ed" trains the decoders and always takes the
+  // autograd path.
   bool fused_cost = true;
   // A dense 0.5 m level for free space and a sparse 0.1 m level stored only
   // near the observed surface (grid.sparse_distance_m), 4 features each: the

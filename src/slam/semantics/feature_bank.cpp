@@ -104,7 +104,8 @@ VlSamples FeatureBank::sample(const torch::Tensor& frame_ids, int64_t per_frame,
   const auto u = torch::rand({c.size(0)}, gen, torch::kFloat64);
   auto idx = o + (u * c.to(torch::kFloat64)).floor().to(torch::kInt64).minimum((c - 1).clamp_min(0));
   idx = idx.index({c > 0});
-  return {points_.index_select(0, idx), features_.index_select(0, rows_t_.index_select(0, idx))};
+  const auto rows = rows_t_.index_select(0, idx);
+  return {points_.index_select(0, idx), features_.index_select(0, rows), rows};
 }
 
 const torch::Tensor& FeatureBank::points() const {

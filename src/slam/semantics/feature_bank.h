@@ -17,6 +17,7 @@ namespace higs {
 struct VlSamples {
   torch::Tensor points;   // [M,3] float32, world
   torch::Tensor targets;  // [M,D] float32
+  torch::Tensor rows;     // [M] int64: targets = FeatureBank::feature_table()[rows]
 };
 
 class FeatureBank {

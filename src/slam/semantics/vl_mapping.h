@@ -30,7 +30,13 @@ struct VlMappingConfig {
   // 8.5 MB instead of 12.1 MB at 0.05 m, with the same held-out cosine
   // similarity (0.951).
   double allocation_distance_m = 0.0;
-  int64_t points_per_frame = 64;   // VL samples per frame of a batch
+  // VL samples per frame of a batch. 16 (was 64): the VL field starts from
+  // its encoders' prediction and needs few updates. synth:0, 100 frames:
+  // held-out cos-sim 0.9512 / 0.9500 / 0.9497 / 0.9497 at 64 / 32 / 16 / 8,
+  // joint mapping 4.96 / 3.87 / 3.32 / 3.09 s; rooms 0-4 of
+  // bench_grounding_free gave the same Acc@25 at 64 and 16 (Acc@50 of
+  // category queries 0.618 at 64, 0.636 at 16).
+  int64_t points_per_frame = 16;
   double weight = 1.0;             // of L_vl next to the SDF cost
   double learning_rate = 0.01;     // Adam step of the VL features
   // "lazy_adam" (the default: a batch touches a few hundred of the 64-wide
