@@ -2,6 +2,7 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <spdlog/spdlog.h>
+#include <torch/nn/functional/loss.h>
 #include <torch/optim/adam.h>
 
 #include <cmath>
@@ -18,6 +19,19 @@
 
 namespace higs {
 namespace {
+
+// InfoNCE of the decoded features against the distinct targets among
+// `rows`: logits = cos(pred_i, y_j) / temperature over the distinct rows j,
+// the point's own target the class.
+torch::Tensor vlt_contrastive_cost(const torch::Tensor& pred, const torch::Tensor& table, const torch::Tensor& rows,
+                                   double temperature) {
+  const auto [distinct, own, counts] = at::_unique2(rows, /*sorted=*/true, /*return_inverse=*/true);
+  (void)counts;
+  const auto unit = [](const torch::Tensor& x) { return x / x.norm(2, 1, true).clamp_min(1e-8); };
+  const auto logits = unit(pred).matmul(unit(table.index_select(0, distinct)).t()) / temperature;
+  return torch::nn::functional::cross_entropy(logits, own);
+}
+
 
 std::vector<VlTrainingRoom> vlt_render_rooms(const VlDecoderTrainingConfig& c, const std::vector<uint64_t>& seeds) {
   VlRoomSettings settings;
@@ -116,6 +130,8 @@ VlDecoderTrainingConfig VlDecoderTrainingConfig::from_json(const Json& j, const 
   r.get("decoder_learning_rate", c.decoder_learning_rate);
   r.get("feature_learning_rate", c.feature_learning_rate);
   r.get("holdout_fraction", c.holdout_fraction);
+  r.get("contrastive_weight", c.contrastive_weight);
+  r.get("contrastive_temperature", c.contrastive_temperature);
   r.get("allocation_distance_m", c.allocation_distance_m);
   r.get("seed", c.seed);
   r.section("decoder", c.decoder);
@@ -136,6 +152,8 @@ Json VlDecoderTrainingConfig::to_json() const {
             {"decoder_learning_rate", decoder_learning_rate},
             {"feature_learning_rate", feature_learning_rate},
             {"holdout_fraction", holdout_fraction},
+            {"contrastive_weight", contrastive_weight},
+            {"contrastive_temperature", contrastive_temperature},
             {"allocation_distance_m", allocation_distance_m},
             {"seed", seed},
             {"decoder", decoder.to_json()},
@@ -154,6 +172,10 @@ void VlDecoderTrainingConfig::validate(const std::string& path) const {
   config_require(rounds > 0, p + "rounds", "must be > 0", rounds);
   config_require(scenes_per_batch > 0, p + "scenes_per_batch", "must be > 0", scenes_per_batch);
   config_require(points_per_scene > 0, p + "points_per_scene", "must be > 0", points_per_scene);
+  config_require(std::isfinite(contrastive_weight) && contrastive_weight >= 0, p + "contrastive_weight",
+                 "must be >= 0", contrastive_weight);
+  config_require(std::isfinite(contrastive_temperature) && contrastive_temperature > 0,
+                 p + "contrastive_temperature", "must be > 0", contrastive_temperature);
   config_require(std::isfinite(decoder_learning_rate) && decoder_learning_rate > 0, p + "decoder_learning_rate",
                  "must be > 0", decoder_learning_rate);
   config_require(std::isfinite(feature_learning_rate) && feature_learning_rate > 0, p + "feature_learning_rate",
@@ -225,7 +247,12 @@ VlDecoderTrainingResult train_vl_decoder(const VlDecoderTrainingConfig& c, const
           const int64_t frames = r.bank->num_frames();
           const int64_t per_frame = (c.points_per_scene + frames - 1) / frames;
           const VlSamples s = r.bank->sample(torch::arange(frames, torch::kInt64), per_frame, gen);
-          const auto l = cosine_feature_loss(decoder->forward(r.grid->query(s.points)), s.targets);
+          const auto pred = decoder->forward(r.grid->query(s.points));
+          auto l = cosine_feature_loss(pred, s.targets);
+          if (c.contrastive_weight > 0) {
+            l = l + c.contrastive_weight * vlt_contrastive_cost(pred, r.bank->feature_table(), s.rows,
+                                                                c.contrastive_temperature);
+          }
           loss = loss.defined() ? loss + l : l;
         }
         loss = loss / double(end - b * c.scenes_per_batch);

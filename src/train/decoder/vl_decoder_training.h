@@ -34,6 +34,13 @@ struct VlDecoderTrainingConfig : TrainingRoomsConfig {
   double decoder_learning_rate = 1e-3;  // App. B.1
   double feature_learning_rate = 0.01;  // the VL mapping step size
   double holdout_fraction = 0.1;        // lifted points kept out for the held-out cos-sim
+  // Optional discriminative term next to the cosine cost (not in the paper;
+  // 0 = off): per room and step, InfoNCE of each point's decoded feature
+  // against the distinct target features of the step's points (temperature
+  // contrastive_temperature), so that targets that differ little (one
+  // category in two colours) must still be told apart.
+  double contrastive_weight = 0.0;
+  double contrastive_temperature = 0.02;
   double allocation_distance_m = 0.05;
   uint64_t seed = 0;
   VlDecoderConfig decoder;

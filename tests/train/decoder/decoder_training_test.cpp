@@ -111,5 +111,24 @@ TEST(DecoderTrainingCli, VlDecoderStreamsChunksAndResumes) {
   EXPECT_EQ(side2["chunk_held_out_cos_sim"], side["chunk_held_out_cos_sim"]);
 }
 
+// The optional contrastive term trains too and is recorded in the sidecar.
+TEST(DecoderTrainingCli, VlDecoderTrainsWithTheContrastiveTerm) {
+  const std::string dir = test::temp_dir("train_vl_decoder_contrastive");
+  const std::string out = dir + "/vl_decoder.pt";
+  const std::string tiny =
+      " --set train_vl_decoder.num_scenes=1 --set train_vl_decoder.frames_per_scene=3"
+      " --set train_vl_decoder.width=64 --set train_vl_decoder.height=48 --set train_vl_decoder.points_per_scene=256"
+      " --set train_vl_decoder.decoder.hidden_dims=[32] --set train_vl_decoder.contrastive_weight=0.5";
+  auto r = test::run_command(test::bin("higs_train") + " --quiet decoder --feature vl --out " + out + " --epochs 3" + tiny);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json side = load_json_file(dir + "/vl_decoder.json");
+  EXPECT_EQ(side["config"]["contrastive_weight"], 0.5);
+  EXPECT_TRUE(side["final_metrics"]["held_out_cos_sim"].is_number());
+  r = test::run_command(test::bin("higs_train") + " --quiet decoder --feature vl --out " + out +
+                        " --epochs 1 --set train_vl_decoder.contrastive_temperature=0" + tiny);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("contrastive_temperature"), std::string::npos) << r.output;
+}
+
 }  // namespace
 }  // namespace higs
