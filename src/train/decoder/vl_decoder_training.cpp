@@ -5,6 +5,7 @@
 #include <torch/nn/functional/loss.h>
 #include <torch/optim/adam.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -20,17 +21,34 @@
 namespace higs {
 namespace {
 
-// InfoNCE of the decoded features against the distinct targets among
-// `rows`: logits = cos(pred_i, y_j) / temperature over the distinct rows j,
-// the point's own target the class.
-torch::Tensor vlt_contrastive_cost(const torch::Tensor& pred, const torch::Tensor& table, const torch::Tensor& rows,
-                                   double temperature) {
-  const auto [distinct, own, counts] = at::_unique2(rows, /*sorted=*/true, /*return_inverse=*/true);
-  (void)counts;
-  const auto unit = [](const torch::Tensor& x) { return x / x.norm(2, 1, true).clamp_min(1e-8); };
-  const auto logits = unit(pred).matmul(unit(table.index_select(0, distinct)).t()) / temperature;
-  return torch::nn::functional::cross_entropy(logits, own);
-}
+// Points per room that enter the contrastive term (a strided subset).
+constexpr int64_t kContrastivePoints = 512;
+
+// The contrastive term's inputs of one step, gathered room by room: decoded
+// features, the distinct target features of every room (one class each) and
+// each point's own class.
+struct ContrastiveBatch {
+  std::vector<torch::Tensor> pred, classes, own;
+  int64_t num_classes = 0;
+
+  void add(const torch::Tensor& room_pred, const torch::Tensor& table, const torch::Tensor& rows) {
+    const auto [distinct, own_class, counts] = at::_unique2(rows, /*sorted=*/true, /*return_inverse=*/true);
+    (void)counts;
+    const int64_t stride = std::max<int64_t>(1, (room_pred.size(0) + kContrastivePoints - 1) / kContrastivePoints);
+    const auto pick = torch::arange(0, room_pred.size(0), stride, torch::kInt64);
+    pred.push_back(room_pred.index_select(0, pick));
+    own.push_back(own_class.index_select(0, pick) + num_classes);
+    classes.push_back(table.index_select(0, distinct));
+    num_classes += distinct.size(0);
+  }
+  // InfoNCE: logits = cos(pred_i, class_j) / temperature over every class of
+  // the step (other rooms' targets included), the point's own target the label.
+  torch::Tensor cost(double temperature) const {
+    const auto unit = [](const torch::Tensor& x) { return x / x.norm(2, 1, true).clamp_min(1e-8); };
+    const auto logits = unit(torch::cat(pred)).matmul(unit(torch::cat(classes)).t()) / temperature;
+    return torch::nn::functional::cross_entropy(logits, torch::cat(own));
+  }
+};
 
 
 std::vector<VlTrainingRoom> vlt_render_rooms(const VlDecoderTrainingConfig& c, const std::vector<uint64_t>& seeds) {
@@ -241,6 +259,7 @@ VlDecoderTrainingResult train_vl_decoder(const VlDecoderTrainingConfig& c, const
         dec_opt.zero_grad();
         grid_opt.zero_grad();
         torch::Tensor loss;
+        ContrastiveBatch contrastive;
         const int64_t end = std::min(nr, (b + 1) * c.scenes_per_batch);
         for (int64_t k = b * c.scenes_per_batch; k < end; ++k) {
           auto& r = rooms[size_t(order[k].item<int64_t>())];
@@ -248,14 +267,12 @@ VlDecoderTrainingResult train_vl_decoder(const VlDecoderTrainingConfig& c, const
           const int64_t per_frame = (c.points_per_scene + frames - 1) / frames;
           const VlSamples s = r.bank->sample(torch::arange(frames, torch::kInt64), per_frame, gen);
           const auto pred = decoder->forward(r.grid->query(s.points));
-          auto l = cosine_feature_loss(pred, s.targets);
-          if (c.contrastive_weight > 0) {
-            l = l + c.contrastive_weight * vlt_contrastive_cost(pred, r.bank->feature_table(), s.rows,
-                                                                c.contrastive_temperature);
-          }
+          const auto l = cosine_feature_loss(pred, s.targets);
+          if (c.contrastive_weight > 0) contrastive.add(pred, r.bank->feature_table(), s.rows);
           loss = loss.defined() ? loss + l : l;
         }
         loss = loss / double(end - b * c.scenes_per_batch);
+        if (c.contrastive_weight > 0) loss = loss + c.contrastive_weight * contrastive.cost(c.contrastive_temperature);
         loss.backward();
         dec_opt.step();
         grid_opt.step();

@@ -35,10 +35,10 @@ struct VlDecoderTrainingConfig : TrainingRoomsConfig {
   double feature_learning_rate = 0.01;  // the VL mapping step size
   double holdout_fraction = 0.1;        // lifted points kept out for the held-out cos-sim
   // Optional discriminative term next to the cosine cost (not in the paper;
-  // 0 = off): per room and step, InfoNCE of each point's decoded feature
-  // against the distinct target features of the step's points (temperature
-  // contrastive_temperature), so that targets that differ little (one
-  // category in two colours) must still be told apart.
+  // 0 = off): per step, InfoNCE of each point's decoded feature (512 per
+  // room) against the distinct target features of all the step's rooms
+  // (temperature contrastive_temperature), so that targets that differ
+  // little (one category in two colours) must still be told apart.
   double contrastive_weight = 0.0;
   double contrastive_temperature = 0.02;
   double allocation_distance_m = 0.05;
