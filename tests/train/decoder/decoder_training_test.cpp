@@ -85,16 +85,22 @@ TEST(DecoderTrainingCli, WritesWeightsAndSidecarAndResumes) {
   EXPECT_NE(r.output.find("not a decoder"), std::string::npos) << r.output;
 }
 
+// higs_train decoder --feature vl on tiny rooms (3 frames of 64x48, a
+// 32-wide decoder), writing OUT; `extra` adds flags.
+test::CommandResult run_tiny_vl_decoder_training(const std::string& out, const std::string& extra) {
+  const std::string tiny =
+      " --set train_vl_decoder.frames_per_scene=3 --set train_vl_decoder.width=64 --set train_vl_decoder.height=48"
+      " --set train_vl_decoder.points_per_scene=256 --set train_vl_decoder.decoder.hidden_dims=[32]";
+  return test::run_command(test::bin("higs_train") + " --quiet decoder --feature vl --out " + out + tiny + extra);
+}
+
 // The VL decoder on two tiny rooms in two chunks: weights, a sidecar with the
 // per-chunk held-out cosine similarity, and --resume after the last chunk.
 TEST(DecoderTrainingCli, VlDecoderStreamsChunksAndResumes) {
   const std::string dir = test::temp_dir("train_vl_decoder_cli");
   const std::string out = dir + "/vl_decoder.pt";
-  const std::string tiny =
-      " --set train_vl_decoder.num_scenes=2 --set train_vl_decoder.scenes_per_chunk=1"
-      " --set train_vl_decoder.frames_per_scene=3 --set train_vl_decoder.width=64 --set train_vl_decoder.height=48"
-      " --set train_vl_decoder.points_per_scene=256 --set train_vl_decoder.decoder.hidden_dims=[32]";
-  auto r = test::run_command(test::bin("higs_train") + " --quiet decoder --feature vl --out " + out + " --epochs 3" + tiny);
+  const std::string chunks = " --set train_vl_decoder.num_scenes=2 --set train_vl_decoder.scenes_per_chunk=1";
+  auto r = run_tiny_vl_decoder_training(out, " --epochs 3" + chunks);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const Json side = load_json_file(dir + "/vl_decoder.json");
   EXPECT_EQ(side["final_metrics"]["chunks"], 2);
@@ -104,7 +110,7 @@ TEST(DecoderTrainingCli, VlDecoderStreamsChunksAndResumes) {
   VlDecoder d = load_vl_decoder(out);
   EXPECT_EQ(d->config().hidden_dims, std::vector<int>{32});
   // Resuming a finished run trains no further chunk and keeps the history.
-  r = test::run_command(test::bin("higs_train") + " --quiet decoder --feature vl --out " + out + " --epochs 3 --resume" + tiny);
+  r = run_tiny_vl_decoder_training(out, " --epochs 3 --resume" + chunks);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const Json side2 = load_json_file(dir + "/vl_decoder.json");
   EXPECT_EQ(side2["resumed_from_chunk"], 2);
@@ -115,17 +121,13 @@ TEST(DecoderTrainingCli, VlDecoderStreamsChunksAndResumes) {
 TEST(DecoderTrainingCli, VlDecoderTrainsWithTheContrastiveTerm) {
   const std::string dir = test::temp_dir("train_vl_decoder_contrastive");
   const std::string out = dir + "/vl_decoder.pt";
-  const std::string tiny =
-      " --set train_vl_decoder.num_scenes=1 --set train_vl_decoder.frames_per_scene=3"
-      " --set train_vl_decoder.width=64 --set train_vl_decoder.height=48 --set train_vl_decoder.points_per_scene=256"
-      " --set train_vl_decoder.decoder.hidden_dims=[32] --set train_vl_decoder.contrastive_weight=0.5";
-  auto r = test::run_command(test::bin("higs_train") + " --quiet decoder --feature vl --out " + out + " --epochs 3" + tiny);
+  const std::string one_room = " --set train_vl_decoder.num_scenes=1 --set train_vl_decoder.contrastive_weight=0.5";
+  auto r = run_tiny_vl_decoder_training(out, " --epochs 3" + one_room);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const Json side = load_json_file(dir + "/vl_decoder.json");
   EXPECT_EQ(side["config"]["contrastive_weight"], 0.5);
   EXPECT_TRUE(side["final_metrics"]["held_out_cos_sim"].is_number());
-  r = test::run_command(test::bin("higs_train") + " --quiet decoder --feature vl --out " + out +
-                        " --epochs 1 --set train_vl_decoder.contrastive_temperature=0" + tiny);
+  r = run_tiny_vl_decoder_training(out, " --epochs 1 --set train_vl_decoder.contrastive_temperature=0" + one_room);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("contrastive_temperature"), std::string::npos) << r.output;
 }
