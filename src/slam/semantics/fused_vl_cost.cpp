@@ -32,7 +32,7 @@ torch::Tensor row_dot(const torch::Tensor& x, const torch::Tensor& y) { return (
 
 }  // namespace
 
-FusedVlCost::FusedVlCost(const VlDecoderImpl& decoder, const torch::Tensor& target_table) {
+FusedVlCost::FusedVlCost(const VlDecoderImpl& decoder, const torch::Tensor& target_table, int64_t precompute_rows) {
   const VlDecoderConfig& c = decoder.config();
   check_tensor(target_table, "FusedVlCost: target_table", {-1, c.output_dim});
   TORCH_CHECK(target_table.is_floating_point(), "FusedVlCost: target_table must be floating");
@@ -49,15 +49,15 @@ FusedVlCost::FusedVlCost(const VlDecoderImpl& decoder, const torch::Tensor& targ
     hidden_w_.push_back(layers[l]->weight.to(dtype).contiguous());
     hidden_b_.push_back(layers[l]->bias.to(dtype).contiguous());
   }
-  const torch::Tensor w = layers.back()->weight.to(dtype);  // [D,K]
-  const torch::Tensor b = layers.back()->bias.to(dtype);    // [D]
-  gram_ = w.t().matmul(w).contiguous();
-  w_t_b_ = w.t().matmul(b);
-  b_norm2_ = b.to(torch::kFloat64).square().sum().item<double>();
-  const torch::Tensor y = target_table.contiguous();
-  table_w_ = y.matmul(w);
-  table_b_ = y.matmul(b);
-  table_norm_ = y.norm(2, 1);
+  w_ = layers.back()->weight.to(dtype).contiguous();  // [D,K]
+  b_ = layers.back()->bias.to(dtype).contiguous();    // [D]
+  gram_ = w_.t().matmul(w_).contiguous();
+  w_t_b_ = w_.t().matmul(b_);
+  b_norm2_ = b_.to(torch::kFloat64).square().sum().item<double>();
+  table_ = target_table.contiguous();
+  if (table_.size(0) <= precompute_rows) table_w_ = table_.matmul(w_);
+  table_b_ = table_.matmul(b_);
+  table_norm_ = table_.norm(2, 1);
 }
 
 torch::Tensor FusedVlCost::operator()(const torch::Tensor& features, const torch::Tensor& rows) const {
@@ -67,8 +67,8 @@ torch::Tensor FusedVlCost::operator()(const torch::Tensor& features, const torch
   check_tensor(rows, "FusedVlCost: rows", {features.size(0)}, torch::kInt64);
   const int64_t m = features.size(0);
   if (m == 0) return (features.sum() * 0).reshape({});
-  TORCH_CHECK(rows.min().item<int64_t>() >= 0 && rows.max().item<int64_t>() < table_w_.size(0),
-              "FusedVlCost: rows must index the ", table_w_.size(0), " rows of the target table");
+  TORCH_CHECK(rows.min().item<int64_t>() >= 0 && rows.max().item<int64_t>() < table_.size(0),
+              "FusedVlCost: rows must index the ", table_.size(0), " rows of the target table");
   torch::Tensor cost, grad;
   {
     torch::NoGradGuard no_grad;
@@ -79,7 +79,8 @@ torch::Tensor FusedVlCost::operator()(const torch::Tensor& features, const torch
       a = torch::addmm(hidden_b_[l], a, hidden_w_[l].t()).relu_();
       acts.push_back(a);
     }
-    const torch::Tensor u = table_w_.index_select(0, rows);        // W^T y  [M,K]
+    const torch::Tensor u = table_w_.defined() ? table_w_.index_select(0, rows)  // W^T y  [M,K]
+                                               : table_.index_select(0, rows).matmul(w_);
     const torch::Tensor yb = table_b_.index_select(0, rows);       // b . y  [M]
     const torch::Tensor y_norm = table_norm_.index_select(0, rows).clamp_min(1e-8);
     const torch::Tensor ga_c = a.matmul(gram_).add_(w_t_b_);       // W^T W a + W^T b = W^T h  [M,K]

@@ -25,8 +25,10 @@ class FusedVlCost {
   // decoder: frozen (no parameter requires a gradient), or the constructor
   // throws higs::Error; target_table [T, output_dim] float, one row per
   // target feature (e.g. FeatureBank::feature_table()). Weights and table
-  // are read in the table's dtype.
-  FusedVlCost(const VlDecoderImpl& decoder, const torch::Tensor& target_table);
+  // are read in the table's dtype. Tables of up to precompute_rows rows get
+  // W^T y for every row once (per-mask tables: a few thousand rows); larger
+  // ones (dense per-pixel features) get it per step for the sampled rows.
+  FusedVlCost(const VlDecoderImpl& decoder, const torch::Tensor& target_table, int64_t precompute_rows = 65536);
 
   // features [M, input_dim] (differentiable, e.g. the VL grid query), rows
   // [M] int64 into the target table -> scalar mean cosine distance (0 for M = 0).
@@ -37,7 +39,9 @@ class FusedVlCost {
   torch::Tensor gram_;         // W^T W [K,K]
   torch::Tensor w_t_b_;        // W^T b [K]
   double b_norm2_ = 0;         // |b|^2
-  torch::Tensor table_w_;      // rows y^T W [T,K]
+  torch::Tensor w_, b_;        // the last layer [D,K], [D]
+  torch::Tensor table_;        // y [T,D]
+  torch::Tensor table_w_;      // rows y^T W [T,K] (undefined: per step)
   torch::Tensor table_b_;      // b . y [T]
   torch::Tensor table_norm_;   // |y| [T]
 };

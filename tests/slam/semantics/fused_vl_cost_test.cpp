@@ -31,6 +31,7 @@ TEST(FusedVlCost, MatchesTheAutogradCostAndGradient) {
     VlDecoder d = frozen_vl_decoder(c, dtype);
     const torch::Tensor table = torch::randn({7, 20}, dtype) * 3;
     const FusedVlCost fused(*d, table);
+    const FusedVlCost per_step(*d, table, /*precompute_rows=*/3);  // W^T y per step
     const torch::Tensor rows = torch::randint(0, 7, {50}, torch::kInt64);
     torch::Tensor f = torch::randn({50, 12}, dtype);
     f[3].zero_();  // a zero feature row still has a (bias-driven) prediction
@@ -41,6 +42,11 @@ TEST(FusedVlCost, MatchesTheAutogradCostAndGradient) {
     const auto ga = torch::autograd::grad({expected * 2.5}, {fa})[0];
     const auto gb = torch::autograd::grad({got * 2.5}, {fb})[0];
     EXPECT_LT((ga - gb).abs().max().item<double>(), tol * (1 + ga.abs().max().item<double>())) << dtype;
+    const torch::Tensor fc = f.clone().requires_grad_(true);
+    const torch::Tensor got_per_step = per_step(fc, rows);
+    EXPECT_NEAR(got_per_step.item<double>(), expected.item<double>(), tol);
+    const auto gc = torch::autograd::grad({got_per_step * 2.5}, {fc})[0];
+    EXPECT_LT((ga - gc).abs().max().item<double>(), tol * (1 + ga.abs().max().item<double>())) << dtype;
   }
 }
 
