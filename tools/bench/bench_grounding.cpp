@@ -19,6 +19,7 @@
 #include "bench_util.h"
 #include "cli/common/weights.h"
 #include "core/base/clock.h"
+#include "core/base/unit_rows.h"
 #include "core/synth/referring.h"
 #include "core/synth/semantics.h"
 #include "models/grounding/free_grounding.h"
@@ -41,7 +42,7 @@ higs::GroundingEvaluation similarity_grounding(const std::vector<higs::Grounding
     VlField vl(room.map.submaps[0].vl, decoder);
     vl->eval();
     const torch::Tensor f = vl->features_no_grad(room.scene.coords);
-    const torch::Tensor unit = f / f.norm(2, 1, true).clamp_min(1e-8);
+    const torch::Tensor unit = unit_rows(f);
     for (const auto& u : room.utterances) {
       const torch::Tensor text = table.text_embedding(u.text);
       const FreeGroundingResult g = ground_scored(room.scene.coords, unit.matmul(text / text.norm()), gc);

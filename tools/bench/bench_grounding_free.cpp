@@ -22,6 +22,7 @@
 
 #include "bench_util.h"
 #include "cli/common/weights.h"
+#include "core/base/unit_rows.h"
 #include "core/data/synth_dataset.h"
 #include "models/grounding/free_grounding.h"
 #include "models/grounding/grounding_tally.h"
@@ -144,8 +145,7 @@ int main(int argc, char** argv) {
       for (const auto& o : ds.ground_truth()->objects) boxes[o.instance_id] = &o;
       const auto queries = room_queries(ds);
       // Unit features once per input; one matrix-vector product per query.
-      const auto unit = [](const torch::Tensor& f) { return f / f.norm(2, 1, true).clamp_min(1e-8); };
-      const torch::Tensor raw_unit = unit(raw_features), our_unit = unit(our_features);
+      const torch::Tensor raw_unit = unit_rows(raw_features), our_unit = unit_rows(our_features);
       std::map<std::string, std::map<std::string, higs::GroundingTally>> room_tally;
       Json per_query = Json::array();
       for (const auto& q : queries) {

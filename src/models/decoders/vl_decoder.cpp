@@ -41,6 +41,13 @@ VlDecoderImpl::VlDecoderImpl(VlDecoderConfig config) : config_(std::move(config)
   }
 }
 
+bool VlDecoderImpl::frozen() const {
+  for (const torch::Tensor& p : parameters()) {
+    if (p.requires_grad()) return false;
+  }
+  return true;
+}
+
 torch::Tensor VlDecoderImpl::forward(const torch::Tensor& features) {
   TORCH_CHECK(features.dim() == 2 && features.size(1) == config_.input_dim,
               "VlDecoder: features must be [N, ", config_.input_dim, "], got ", shape_string(features));

@@ -34,6 +34,8 @@ class VlDecoderImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& features);
 
   const VlDecoderConfig& config() const { return config_; }
+  // True when no parameter requires a gradient (frozen for mapping).
+  bool frozen() const;
   // The linear layers in order; ReLU follows every one but the last.
   const std::vector<torch::nn::Linear>& layers() const { return layers_; }
 

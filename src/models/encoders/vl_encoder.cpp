@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "core/base/tensor_check.h"
+#include "core/base/unit_rows.h"
 #include "models/io/module_file.h"
 
 namespace higs {
@@ -154,8 +155,7 @@ torch::Tensor unit_residual(const torch::Tensor& h, const torch::Tensor& targets
                   (h.size(0) == targets.size(0) || h.size(0) == 1),
               "unit_residual: h must be [P,D] or [1,D] for targets [P,D], got ", h.sizes(), " and ",
               targets.sizes());
-  const auto unit = [](const torch::Tensor& x) { return x / x.norm(2, 1, true).clamp_min(1e-8); };
-  return unit(h) - unit(targets);
+  return unit_rows(h) - unit_rows(targets);
 }
 
 bool VlEncoderImpl::inference_only() const {

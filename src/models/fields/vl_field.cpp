@@ -2,6 +2,7 @@
 
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
+#include "core/base/unit_rows.h"
 #include "core/geometry/eigen_bridge.h"
 
 #include <Eigen/LU>
@@ -38,7 +39,7 @@ torch::Tensor VlFieldImpl::features_no_grad(const torch::Tensor& points_world, i
   std::vector<torch::Tensor> out;
   for (int64_t i = 0; i < points_world.size(0); i += chunk) {
     const auto f = forward(points_world.slice(0, i, std::min(i + chunk, points_world.size(0))));
-    out.push_back(f / f.norm(2, 1, true).clamp_min(1e-8));
+    out.push_back(unit_rows(f));
   }
   return out.empty() ? torch::zeros({0, decoder_->config().output_dim}, points_world.options())
                      : torch::cat(out);

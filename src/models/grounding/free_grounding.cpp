@@ -7,6 +7,7 @@
 
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
+#include "core/base/unit_rows.h"
 #include "models/grounding/cell_key.h"
 
 namespace higs {
@@ -119,7 +120,7 @@ std::pair<torch::Tensor, torch::Tensor> voxel_downsample_features(const torch::T
   const auto count = torch::zeros({m}, torch::kFloat32).index_add_(0, inverse, torch::ones({points.size(0)}));
   const auto p = torch::zeros({m, 3}).index_add_(0, inverse, points) / count.unsqueeze(1);
   auto f = torch::zeros({m, features.size(1)}).index_add_(0, inverse, features);
-  f = f / f.norm(2, 1, true).clamp_min(1e-8);
+  f = unit_rows(f);
   return {p, f};
 }
 
@@ -138,7 +139,7 @@ FreeGroundingResult ground_free(const torch::Tensor& points, const torch::Tensor
   if (!torch::isfinite(features).all().item<bool>() || !torch::isfinite(text).all().item<bool>()) {
     throw Error("ground_free: features or text hold NaN or inf");
   }
-  const auto fn = features / features.norm(2, 1, true).clamp_min(1e-8);
+  const auto fn = unit_rows(features);
   const auto tn = text / text.norm().clamp_min(1e-8);
   return ground_scored(points, fn.matmul(tn), c);
 }

@@ -6,6 +6,7 @@
 
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
+#include "core/base/unit_rows.h"
 #include "models/encoders/fpt_block.h"
 #include "models/grounding/cell_key.h"
 
@@ -91,7 +92,7 @@ GroundingScene grounding_scene_from_cloud(const torch::Tensor& points, const tor
   const torch::Tensor count = counts.to(torch::kFloat32).unsqueeze(1);
   const torch::Tensor mean = torch::zeros({n, 3}).index_add_(0, inverse, points) / count;
   torch::Tensor feat = torch::zeros({n, features.size(1)}).index_add_(0, inverse, features) / count;
-  g.vl = (feat / feat.norm(2, 1, true).clamp_min(1e-8)).contiguous();
+  g.vl = unit_rows(feat).contiguous();
   g.ijk = ijk.contiguous();
   g.coords = mean.contiguous();
   const torch::Tensor centre = (ijk.to(torch::kFloat32) + 0.5) * float(voxel_m);

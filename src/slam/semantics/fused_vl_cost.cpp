@@ -36,11 +36,9 @@ FusedVlCost::FusedVlCost(const VlDecoderImpl& decoder, const torch::Tensor& targ
   const VlDecoderConfig& c = decoder.config();
   check_tensor(target_table, "FusedVlCost: target_table", {-1, c.output_dim});
   TORCH_CHECK(target_table.is_floating_point(), "FusedVlCost: target_table must be floating");
-  for (const auto& p : decoder.parameters()) {
-    if (p.requires_grad()) {
-      throw Error("FusedVlCost: the VL decoder's parameters require gradients (it must be frozen); "
-                  "use cosine_feature_loss(decoder(features), targets)");
-    }
+  if (!decoder.frozen()) {
+    throw Error("FusedVlCost: the VL decoder's parameters require gradients (it must be frozen); "
+                "use cosine_feature_loss(decoder(features), targets)");
   }
   torch::NoGradGuard no_grad;
   const auto dtype = target_table.scalar_type();

@@ -12,6 +12,7 @@
 #include "core/base/clock.h"
 #include "core/base/error.h"
 #include "core/base/progress.h"
+#include "core/base/unit_rows.h"
 #include "slam/semantics/feature_bank.h"
 #include "slam/semantics/vl_loss.h"
 #include "slam/semantics/vl_mapping.h"
@@ -44,12 +45,10 @@ struct ContrastiveBatch {
   // InfoNCE: logits = cos(pred_i, class_j) / temperature over every class of
   // the step (other rooms' targets included), the point's own target the label.
   torch::Tensor cost(double temperature) const {
-    const auto unit = [](const torch::Tensor& x) { return x / x.norm(2, 1, true).clamp_min(1e-8); };
-    const auto logits = unit(torch::cat(pred)).matmul(unit(torch::cat(classes)).t()) / temperature;
+    const auto logits = unit_rows(torch::cat(pred)).matmul(unit_rows(torch::cat(classes)).t()) / temperature;
     return torch::nn::functional::cross_entropy(logits, torch::cat(own));
   }
 };
-
 
 std::vector<VlTrainingRoom> vlt_render_rooms(const VlDecoderTrainingConfig& c, const std::vector<uint64_t>& seeds) {
   VlRoomSettings settings;
