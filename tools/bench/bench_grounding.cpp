@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
          {std::tuple<std::string, std::string, double>{"network w/ SDF", model.empty() ? cli::default_weights_path("grounding.pt") : model, sdf_vl_mb / nr},
           {"network w/o SDF", model_no_sdf.empty() ? cli::default_weights_path("grounding_no_sdf.pt") : model_no_sdf, vl_mb / nr}}) {
       GroundingNet net = load_grounding_net(path);
-      rows.push_back({name, evaluate_grounding(net, rooms), mb});
+      rows.push_back({name, evaluate_grounding(net, rooms, 16, mappers.vl_decoder), mb});
     }
     rows.push_back({"similarity (free)", similarity_grounding(rooms, mappers.vl_decoder), (vl_mb + points_mb) / nr});
     std::printf("\n%zu test rooms, %d utterances\n", rooms.size(), utterances);

@@ -19,12 +19,17 @@ GroundingNetConfig GroundingNetConfig::paper() {
   c.ffn_multiplier = 4;
   c.align_dim = 256;
   c.max_vertices = 30000;  // App. B.3 samples at most 30000 points per scene
+  c.vl_input = "latent";
+  c.vl_dim = 128;
+  c.query_selection = false;
+  c.similarity_channels = 0;
   return c;
 }
 
 GroundingNetConfig GroundingNetConfig::from_json(const Json& j, const std::string& path) {
   GroundingNetConfig c;
   ConfigReader r(j, path);
+  r.get("vl_input", c.vl_input);
   r.get("vl_dim", c.vl_dim);
   r.get("sdf_dim", c.sdf_dim);
   r.get("use_sdf", c.use_sdf);
@@ -38,6 +43,8 @@ GroundingNetConfig GroundingNetConfig::from_json(const Json& j, const std::strin
   r.get("text_layers", c.text_layers);
   r.get("text_heads", c.text_heads);
   r.get("queries", c.queries);
+  r.get("query_selection", c.query_selection);
+  r.get("similarity_channels", c.similarity_channels);
   r.get("decoder_width", c.decoder_width);
   r.get("decoder_layers", c.decoder_layers);
   r.get("decoder_heads", c.decoder_heads);
@@ -51,7 +58,8 @@ GroundingNetConfig GroundingNetConfig::from_json(const Json& j, const std::strin
 }
 
 Json GroundingNetConfig::to_json() const {
-  return {{"vl_dim", vl_dim},
+  return {{"vl_input", vl_input},
+          {"vl_dim", vl_dim},
           {"sdf_dim", sdf_dim},
           {"use_sdf", use_sdf},
           {"max_vertices", max_vertices},
@@ -64,6 +72,8 @@ Json GroundingNetConfig::to_json() const {
           {"text_layers", text_layers},
           {"text_heads", text_heads},
           {"queries", queries},
+          {"query_selection", query_selection},
+          {"similarity_channels", similarity_channels},
           {"decoder_width", decoder_width},
           {"decoder_layers", decoder_layers},
           {"decoder_heads", decoder_heads},
@@ -75,6 +85,8 @@ Json GroundingNetConfig::to_json() const {
 
 void GroundingNetConfig::validate(const std::string& path) const {
   const auto positive = [&](const char* key, int v) { config_require(v > 0, config_key_path(path, key), "must be > 0", v); };
+  config_require(vl_input == "latent" || vl_input == "decoded", config_key_path(path, "vl_input"),
+                 "must be \"latent\" or \"decoded\"", vl_input);
   positive("vl_dim", vl_dim);
   positive("sdf_dim", sdf_dim);
   positive("max_vertices", max_vertices);
@@ -92,6 +104,10 @@ void GroundingNetConfig::validate(const std::string& path) const {
   positive("decoder_heads", decoder_heads);
   positive("ffn_multiplier", ffn_multiplier);
   positive("align_dim", align_dim);
+  config_require(similarity_channels >= 0, config_key_path(path, "similarity_channels"), "must be >= 0",
+                 similarity_channels);
+  config_require(similarity_channels == 0 || vl_dim == word_dim, config_key_path(path, "similarity_channels"),
+                 "needs vl_dim == word_dim (" + std::to_string(word_dim) + "): decoded VL features", similarity_channels);
   const auto divides = [&](const char* key, int heads, int width) {
     config_require(width % heads == 0, config_key_path(path, key), "must divide the width " + std::to_string(width),
                    heads);

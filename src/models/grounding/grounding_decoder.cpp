@@ -18,6 +18,49 @@ torch::Tensor decoder_attend(torch::nn::MultiheadAttention& attn, const torch::T
   return std::get<0>(attn->forward(q, k, v, key_padding, /*need_weights=*/false));
 }
 
+// [B,k] int64: per row of scores [B,G], greedily the best vertices at least
+// `spacing` apart (coords [G,3], same units), k = min(m, G); when too few are
+// that far apart, the best remaining ones fill up. Non-maximum suppression on
+// the relevance, so the queries start on different objects instead of all
+// on the best one.
+torch::Tensor selected_vertices(const torch::Tensor& scores, const torch::Tensor& coords, int64_t m, double spacing) {
+  const torch::Tensor s = scores.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  const torch::Tensor c = coords.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  const int64_t b = s.size(0), g = s.size(1), k = std::min(m, g);
+  const int64_t candidates = std::min(g, std::max<int64_t>(64 * m, 1024));  // >= k
+  const torch::Tensor order = std::get<1>(s.topk(candidates, 1)).contiguous();
+  torch::Tensor out = torch::empty({b, k}, torch::kInt64);
+  const float* xyz = c.data_ptr<float>();
+  const double s2 = spacing * spacing;
+  for (int64_t r = 0; r < b; ++r) {
+    const int64_t* o = order.data_ptr<int64_t>() + r * candidates;
+    std::vector<int64_t> kept;
+    std::vector<char> used(size_t(candidates), 0);
+    for (int64_t i = 0; i < candidates && int64_t(kept.size()) < k; ++i) {
+      const float* p = xyz + 3 * o[i];
+      bool far = true;
+      for (int64_t j : kept) {
+        const float* q = xyz + 3 * j;
+        const double d2 = double(p[0] - q[0]) * (p[0] - q[0]) + double(p[1] - q[1]) * (p[1] - q[1]) +
+                          double(p[2] - q[2]) * (p[2] - q[2]);
+        if (d2 < s2) {
+          far = false;
+          break;
+        }
+      }
+      if (far) {
+        kept.push_back(o[i]);
+        used[size_t(i)] = 1;
+      }
+    }
+    for (int64_t i = 0; i < candidates && int64_t(kept.size()) < k; ++i) {
+      if (!used[size_t(i)]) kept.push_back(o[i]);
+    }
+    std::copy(kept.begin(), kept.end(), out.data_ptr<int64_t>() + r * k);
+  }
+  return out.to(scores.device());
+}
+
 }  // namespace
 
 GroundingDecoderLayerImpl::GroundingDecoderLayerImpl(const GroundingNetConfig& config) {
@@ -56,7 +99,10 @@ void GroundingDecoderLayerImpl::forward(torch::Tensor& queries, const torch::Ten
 }
 
 GroundingDecoderImpl::GroundingDecoderImpl(const GroundingNetConfig& config)
-    : use_sdf_(config.use_sdf), temperature_(config.align_temperature) {
+    : use_sdf_(config.use_sdf),
+      query_selection_(config.query_selection),
+      temperature_(config.align_temperature),
+      similarity_channels_(config.similarity_channels) {
   const int w = config.decoder_width;
   query_embed_ = register_parameter("query_embed", 0.02 * torch::randn({config.queries, w}));
   query_pos_ = register_parameter("query_pos", 0.02 * torch::randn({config.queries, w}));
@@ -66,6 +112,40 @@ GroundingDecoderImpl::GroundingDecoderImpl(const GroundingNetConfig& config)
   if (use_sdf_) pos_sdf_ = register_module("pos_sdf", decoder_mlp(config.sdf_dim, w, w));
   for (int l = 0; l < config.decoder_layers; ++l) {
     layers_.push_back(register_module("layer" + std::to_string(l), GroundingDecoderLayer(config)));
+  }
+  if (similarity_channels_ > 0) {
+    const int k = similarity_channels_;
+    if (k > 1) token_weights_ = register_module("token_weights", torch::nn::Linear(w, k - 1));
+    similarity_mlp_ = register_module("similarity_mlp", decoder_mlp(k, w, w));
+    similarity_mask_ = register_module("similarity_mask", torch::nn::Linear(w, k));
+    // Priors (as the focal prior of the token logits): every mask and the
+    // selection start as "vertices that look like the target's words", i.e.
+    // the training-free score 10 cos(f_g, e_target) - 5 (matches ~0.9,
+    // other vertices ~0.05 in the synthetic world).
+    torch::NoGradGuard no_grad;
+    similarity_mask_->weight.zero_();
+    similarity_mask_->bias.zero_();
+    similarity_mask_->bias[0] = 1.0;
+    if (query_selection_) {
+      similarity_selection_ = register_module("similarity_selection", torch::nn::Linear(k, 1));
+      similarity_selection_->weight.zero_();
+      similarity_selection_->weight[0][0] = 1.0;
+      similarity_selection_->bias.fill_(-5.0);
+    }
+  }
+  if (query_selection_) {
+    points_to_text_ = register_module(
+        "points_to_text",
+        torch::nn::MultiheadAttention(torch::nn::MultiheadAttentionOptions(w, config.decoder_heads).dropout(0.0)));
+    norm_text_fusion_ = register_module("norm_text_fusion", decoder_norm(w));
+    selection_head_ = register_module("selection_head", torch::nn::Linear(w, 1));
+    torch::NoGradGuard no_grad;
+    selection_head_->weight.zero_();  // the similarity prior decides at first
+    selection_head_->bias.zero_();
+    mask_sigma_ = register_parameter("mask_sigma", torch::full({1}, std::log(std::expm1(0.4))));
+    if (similarity_channels_ > 0) {
+      relation_mlp_ = register_module("relation_mlp", decoder_mlp(4 * similarity_channels_, w, w));
+    }
   }
   align_query_ = register_module("align_query", torch::nn::Linear(w, config.align_dim));
   align_text_ = register_module("align_text", torch::nn::Linear(w, config.align_dim));
@@ -85,7 +165,8 @@ GroundingDecoderImpl::GroundingDecoderImpl(const GroundingNetConfig& config)
 
 GroundingPrediction GroundingDecoderImpl::heads(const torch::Tensor& queries, const torch::Tensor& text,
                                                 const torch::Tensor& points, const torch::Tensor& coords_norm,
-                                                const SceneFrame& frame) {
+                                                const SceneFrame& frame, const torch::Tensor& similarity,
+                                                const torch::Tensor& reference_d2, const torch::Tensor& reference_valid) {
   namespace F = torch::nn::functional;
   const auto unit = F::NormalizeFuncOptions().p(2).dim(-1);
   GroundingPrediction p;
@@ -93,6 +174,15 @@ GroundingPrediction GroundingDecoderImpl::heads(const torch::Tensor& queries, co
   const torch::Tensor at = F::normalize(align_text_->forward(text), unit);     // [L,B,A]
   p.token_logits = torch::einsum("mba,lba->bml", {aq, at}) / temperature_ + align_bias_;
   p.mask_logits = torch::einsum("mbw,gbw->bmg", {mask_embed_->forward(queries), points});
+  if (similarity.defined()) {
+    p.mask_logits = p.mask_logits + torch::einsum("mbk,bgk->bmg", {similarity_mask_->forward(queries), similarity});
+  }
+  if (reference_d2.defined()) {
+    // Gaussian prior around each selected query's vertex, in metres.
+    const torch::Tensor sigma = torch::softplus(mask_sigma_) / frame.scale;
+    p.mask_logits = p.mask_logits - reference_d2 / (2 * sigma * sigma) *
+                                        reference_valid.to(reference_d2.scalar_type()).view({1, -1, 1});
+  }
   // Box centre: the mask-weighted mean of the vertex positions plus a
   // predicted offset, so boxes sit where the proposal's mask puts the object
   // (an MLP alone from the query regressed boxes far from any object after
@@ -106,11 +196,79 @@ GroundingPrediction GroundingDecoderImpl::heads(const torch::Tensor& queries, co
   return p;
 }
 
+torch::Tensor GroundingDecoderImpl::similarity_channels(const torch::Tensor& vertex_features,
+                                                        const torch::Tensor& word_vectors, const torch::Tensor& text,
+                                                        const torch::Tensor& text_padding,
+                                                        const torch::Tensor& target_words) {
+  namespace F = torch::nn::functional;
+  const auto unit = F::NormalizeFuncOptions().p(2).dim(-1).eps(1e-8);
+  const int64_t b = text.size(1);
+  TORCH_CHECK(word_vectors.dim() == 3 && word_vectors.size(0) == b && word_vectors.size(1) == text.size(0) &&
+                  word_vectors.size(2) == vertex_features.size(1),
+              "GroundingDecoder: word_vectors must be [", b, ",", text.size(0), ",", vertex_features.size(1), "], got ",
+              word_vectors.sizes());
+  // cos(f_g, e_l) [B,G,L], scaled by 10 so that the MLP sees O(1) inputs
+  // (category matches and mismatches differ by a few tenths).
+  const torch::Tensor sim =
+      torch::einsum("gd,bld->bgl", {F::normalize(vertex_features, unit),
+                                    F::normalize(word_vectors.to(vertex_features.scalar_type()), unit)});
+  TORCH_CHECK(target_words.defined() && target_words.sizes() == text_padding.sizes(),
+              "GroundingDecoder: target_words must be [B,L] like text_padding");
+  // Channel 0: the mean over the target's words; the others: a learned
+  // softmax over the tokens that are not padding.
+  const torch::Tensor tw = target_words.to(sim.scalar_type());
+  torch::Tensor weights = (tw / tw.sum(1, true).clamp_min(1)).unsqueeze(-1);  // [B,L,1]
+  if (token_weights_) {
+    const torch::Tensor scores =
+        token_weights_->forward(text).transpose(0, 1).masked_fill(text_padding.unsqueeze(-1), -1e9);  // [B,L,K-1]
+    weights = torch::cat({weights, torch::softmax(scores, 1)}, 2);
+  }
+  return torch::bmm(10.0 * sim, weights);  // [B,G,K]
+}
+
+torch::Tensor GroundingDecoderImpl::relation_features(const torch::Tensor& similarity, const torch::Tensor& coords_norm,
+                                                      const torch::Tensor& reference,
+                                                      const torch::Tensor& reference_d2) {
+  const int64_t b = similarity.size(0), k = similarity.size(2), m = reference.size(1);
+  const torch::Tensor w = torch::softmax(similarity, 1);                                   // [B,G,K]
+  const torch::Tensor centre = torch::einsum("bgk,gc->bkc", {w, coords_norm});              // [B,K,3]
+  const torch::Tensor offset = centre.unsqueeze(1) - reference.unsqueeze(2);                // [B,M,K,3]
+  const torch::Tensor distance = torch::einsum("bmg,bgk->bmk", {(reference_d2 + 1e-12).sqrt(), w});  // [B,M,K]
+  const torch::Tensor f = torch::cat({offset.reshape({b, m, 3 * k}), distance}, 2);       // [B,M,4K]
+  return relation_mlp_->forward(f).transpose(0, 1);                                         // [M,B,W]
+}
+
+std::pair<torch::Tensor, torch::Tensor> GroundingDecoderImpl::initial_queries(const torch::Tensor& points,
+                                                                              const torch::Tensor& point_pos,
+                                                                              const torch::Tensor& selection,
+                                                                              const torch::Tensor& coords_norm,
+                                                                              double spacing, int64_t batch,
+                                                                              torch::Tensor* picked) {
+  const int64_t m = query_embed_.size(0), w = query_embed_.size(1);
+  if (!query_selection_) return {query_embed_.unsqueeze(1).expand({-1, batch, -1}), query_pos_.unsqueeze(1)};
+  // The ranking picks vertices; gradients reach the picked features, not the
+  // choice (as DINO's query selection).
+  const torch::Tensor top = selected_vertices(selection, coords_norm, m, spacing).t();  // [k,B]
+  const int64_t k = top.size(0);
+  if (picked) *picked = top;
+  const torch::Tensor rows = top.unsqueeze(-1).expand({k, batch, w});
+  torch::Tensor q = points.gather(0, rows) + query_embed_.slice(0, 0, k).unsqueeze(1);
+  torch::Tensor q_pos = point_pos.expand({-1, batch, -1}).gather(0, rows);
+  if (k < m) {
+    q = torch::cat({q, query_embed_.slice(0, k).unsqueeze(1).expand({-1, batch, -1})}, 0);
+    q_pos = torch::cat({q_pos, query_pos_.slice(0, k).unsqueeze(1).expand({-1, batch, -1})}, 0);
+  }
+  return {q, q_pos};
+}
+
 std::vector<GroundingPrediction> GroundingDecoderImpl::forward(const torch::Tensor& points,
                                                                const torch::Tensor& coords_norm,
                                                                const torch::Tensor& sdf, const torch::Tensor& text,
                                                                const torch::Tensor& text_padding,
-                                                               const SceneFrame& frame) {
+                                                               const SceneFrame& frame,
+                                                               const torch::Tensor& vertex_features,
+                                                               const torch::Tensor& word_vectors,
+                                                               const torch::Tensor& target_words) {
   const int64_t g = points.size(0), b = text.size(1);
   TORCH_CHECK(coords_norm.dim() == 2 && coords_norm.size(0) == g && coords_norm.size(1) == 3,
               "GroundingDecoder: coords_norm must be [", g, ",3], got ", coords_norm.sizes());
@@ -122,12 +280,39 @@ std::vector<GroundingPrediction> GroundingDecoderImpl::forward(const torch::Tens
   point_pos = point_pos.unsqueeze(1);                                        // [G,1,W]
   torch::Tensor p = point_in_->forward(points).unsqueeze(1).expand({g, b, -1});  // [G,B,W]
   torch::Tensor t = text_in_->forward(text);                                 // [L,B,W]
-  torch::Tensor q = query_embed_.unsqueeze(1).expand({-1, b, -1});           // [M,B,W]
-  const torch::Tensor q_pos = query_pos_.unsqueeze(1);
+  torch::Tensor similarity;
+  if (similarity_channels_ > 0) {
+    TORCH_CHECK(vertex_features.defined() && vertex_features.size(0) == g,
+                "GroundingDecoder: similarity channels need the vertices' features [", g, ",D]");
+    similarity = similarity_channels(vertex_features, word_vectors, t, text_padding, target_words);
+    p = p + similarity_mlp_->forward(similarity).transpose(0, 1);
+  }
+  torch::Tensor selection;
+  if (query_selection_) {
+    p = norm_text_fusion_->forward(p + decoder_attend(points_to_text_, p + point_pos, t, t, text_padding));
+    selection = selection_head_->forward(p).squeeze(-1).t();  // [B,G]
+    if (similarity.defined()) selection = selection + similarity_selection_->forward(similarity).squeeze(-1);
+  }
+  torch::Tensor picked, reference_d2, reference_valid;
+  auto [q, q_pos] = initial_queries(p, point_pos, selection, coords_norm, min_query_spacing_m_ / frame.scale, b,
+                                    query_selection_ ? &picked : nullptr);
+  if (picked.defined()) {
+    const int64_t m = q.size(0), k = picked.size(0);
+    torch::Tensor reference = torch::zeros({b, m, 3}, coords_norm.options());
+    reference.slice(1, 0, k).copy_(coords_norm.index_select(0, picked.t().reshape({-1})).view({b, k, 3}));
+    reference_valid = torch::zeros({m}, coords_norm.options());
+    reference_valid.slice(0, 0, k).fill_(1.0);
+    reference_d2 = (reference.unsqueeze(2) - coords_norm.unsqueeze(0).unsqueeze(0)).pow(2).sum(-1);  // [B,M,G]
+    if (relation_mlp_) {
+      q = q + relation_features(similarity, coords_norm, reference, reference_d2) *
+                  reference_valid.view({-1, 1, 1});
+    }
+  }
   std::vector<GroundingPrediction> out;
   for (auto& layer : layers_) {
     layer->forward(q, q_pos, t, text_padding, p, point_pos);
-    out.push_back(heads(q, t, p, coords_norm, frame));
+    out.push_back(heads(q, t, p, coords_norm, frame, similarity, reference_d2, reference_valid));
+    out.back().selection_logits = selection;
   }
   return out;
 }

@@ -19,6 +19,8 @@ GroundingLossConfig GroundingLossConfig::from_json(const Json& j, const std::str
   r.get("giou", c.giou);
   r.get("mask_bce", c.mask_bce);
   r.get("mask_dice", c.mask_dice);
+  r.get("selection_bce", c.selection_bce);
+  r.get("selection_dice", c.selection_dice);
   r.get("focal_alpha", c.focal_alpha);
   r.get("focal_gamma", c.focal_gamma);
   r.finish();
@@ -29,8 +31,8 @@ GroundingLossConfig GroundingLossConfig::from_json(const Json& j, const std::str
 Json GroundingLossConfig::to_json() const {
   return {{"match_token", match_token}, {"match_l1", match_l1}, {"match_giou", match_giou},
           {"token", token},             {"l1", l1},             {"giou", giou},
-          {"mask_bce", mask_bce},       {"mask_dice", mask_dice}, {"focal_alpha", focal_alpha},
-          {"focal_gamma", focal_gamma}};
+          {"mask_bce", mask_bce},       {"mask_dice", mask_dice}, {"selection_bce", selection_bce},
+          {"selection_dice", selection_dice}, {"focal_alpha", focal_alpha}, {"focal_gamma", focal_gamma}};
 }
 
 void GroundingLossConfig::validate(const std::string& path) const {
@@ -42,6 +44,8 @@ void GroundingLossConfig::validate(const std::string& path) const {
                                    {"giou", giou},
                                    {"mask_bce", mask_bce},
                                    {"mask_dice", mask_dice},
+                                   {"selection_bce", selection_bce},
+                                   {"selection_dice", selection_dice},
                                    {"focal_gamma", focal_gamma}}) {
     config_require(std::isfinite(value) && value >= 0, config_key_path(path, key), "must be >= 0", value);
   }
@@ -140,6 +144,26 @@ GroundingLossTerms grounding_loss(const std::vector<GroundingPrediction>& layers
   }
   const double n_layers = double(layers.size());
   out.total = total / n_layers;
+  if (const torch::Tensor& sel = layers[0].selection_logits; sel.defined()) {
+    TORCH_CHECK(sel.dim() == 2 && sel.size(0) == batch, "grounding_loss: selection_logits must be [", batch,
+                ",G], got ", sel.sizes());
+    torch::Tensor bce = torch::zeros({}, total.options()), dice = bce;
+    for (int64_t b = 0; b < batch; ++b) {
+      const GroundingTarget& t = targets[size_t(b)];
+      if (t.boxes.size(0) == 0) continue;
+      TORCH_CHECK(t.vertex_mask.size(1) == sel.size(1), "grounding_loss: vertex_mask has ", t.vertex_mask.size(1),
+                  " vertices, selection logits ", sel.size(1));
+      const torch::Tensor target = std::get<0>(t.vertex_mask.to(sel.scalar_type()).max(0)).unsqueeze(0);  // [1,G]
+      const torch::Tensor logits = sel[b].unsqueeze(0);
+      bce = bce + torch::binary_cross_entropy_with_logits(logits, target, {}, {}, at::Reduction::Mean) *
+                      double(t.boxes.size(0));
+      dice = dice + dice_loss(logits, target).sum() * double(t.boxes.size(0));
+    }
+    bce = bce / norm, dice = dice / norm;
+    out.total = out.total + config.selection_bce * bce + config.selection_dice * dice;
+    out.selection_bce = bce.item<double>();
+    out.selection_dice = dice.item<double>();
+  }
   out.token /= n_layers, out.l1 /= n_layers, out.giou /= n_layers, out.mask_bce /= n_layers, out.mask_dice /= n_layers;
   return out;
 }

@@ -29,6 +29,10 @@ struct GroundingLossConfig {
   double match_token = 2.0, match_l1 = 5.0, match_giou = 2.0;
   // Loss weights (DETR's box weights; Mask2Former's mask weights 5 / 5).
   double token = 2.0, l1 = 5.0, giou = 2.0, mask_bce = 5.0, mask_dice = 5.0;
+  // The relevance head of query selection against the union of the target
+  // objects' vertex masks (BCE + dice, as the masks; counted once, not per
+  // layer).
+  double selection_bce = 5.0, selection_dice = 5.0;
   double focal_alpha = 0.25, focal_gamma = 2.0;
 
   static GroundingLossConfig from_json(const Json& j, const std::string& path);
@@ -42,6 +46,9 @@ struct GroundingPrediction {
   torch::Tensor token_logits;  // [B,M,L]
   torch::Tensor boxes;         // [B,M,6] xyzxyz, metres
   torch::Tensor mask_logits;   // [B,M,G]
+  // [B,G] per-vertex relevance before the first layer (query_selection;
+  // the same tensor in every layer's prediction), else undefined.
+  torch::Tensor selection_logits;
 };
 
 // The K objects an utterance refers to (K = 1 for referring expressions).
@@ -59,6 +66,7 @@ struct GroundingLossTerms {
   torch::Tensor total;  // weighted sum, differentiable
   // Unweighted terms (detached scalars), averaged over the layers.
   double token = 0, l1 = 0, giou = 0, mask_bce = 0, mask_dice = 0;
+  double selection_bce = 0, selection_dice = 0;  // 0 without selection logits
 };
 
 // Sigmoid focal loss per element: -alpha_t (1 - p_t)^gamma log(p_t), with

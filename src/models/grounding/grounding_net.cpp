@@ -39,8 +39,32 @@ TokenBatch GroundingNetImpl::tokenize(const std::vector<std::string>& texts) con
   return out;
 }
 
-GroundingScene GroundingNetImpl::input_scene(const GroundingScene& scene, torch::Tensor* kept) const {
-  return subsample_scene(scene, config_.max_vertices, 0, kept);
+namespace {
+
+// [B,L] float 0/1 at target_word_positions of each query (every word when
+// the rule finds none), the positions proposal_confidence reads too.
+torch::Tensor target_word_mask(const TokenBatch& batch) {
+  torch::Tensor out = torch::zeros(batch.tokens.sizes());
+  for (size_t b = 0; b < batch.words.size(); ++b) {
+    std::vector<int64_t> positions = target_word_positions(batch.words[b]);
+    if (positions.empty()) {
+      for (size_t i = 0; i < batch.words[b].size(); ++i) positions.push_back(int64_t(i));
+    }
+    for (int64_t p : positions) out[int64_t(b)][p] = 1.0f;
+  }
+  return out.to(batch.tokens.device());
+}
+
+}  // namespace
+
+GroundingScene GroundingNetImpl::input_scene(const GroundingScene& scene, torch::Tensor* kept,
+                                             VlDecoder vl_decoder) const {
+  GroundingScene s = subsample_scene(scene, config_.max_vertices, 0, kept);
+  if (config_.vl_input == "decoded" && s.size() > 0 && s.vl.size(1) != config_.vl_dim) {
+    if (!vl_decoder) throw Error("grounding network: it reads decoded VL features; no VL decoder was given");
+    s = decode_scene_features(s, vl_decoder);
+  }
+  return s;
 }
 
 torch::Tensor GroundingNetImpl::encode_scene(const GroundingScene& scene) {
@@ -62,8 +86,11 @@ std::vector<GroundingPrediction> GroundingNetImpl::decode(const GroundingScene& 
   const SceneFrame frame = scene.frame();
   const torch::Tensor coords_norm = (scene.coords - frame.centre) / float(frame.scale);
   const torch::Tensor text = text_->forward(batch.tokens);
+  const bool similarity = config_.similarity_channels > 0;
   return decoder_->forward(encoded, coords_norm, config_.use_sdf ? scene.sdf : torch::Tensor(), text, batch.padding,
-                           frame);
+                           frame, similarity ? scene.vl : torch::Tensor(),
+                           similarity ? text_->word_vectors(batch.tokens) : torch::Tensor(),
+                           similarity ? target_word_mask(batch) : torch::Tensor());
 }
 
 namespace {
@@ -125,7 +152,15 @@ GroundingNet load_grounding_net(const std::string& path, torch::Device device) {
   GroundingNet net{nullptr};
   read_module_file(path, "grounding_net", "grounding model",
                    [&](const Json& config, torch::serialize::InputArchive& archive) {
-                     const GroundingNetConfig c = GroundingNetConfig::from_json(config, path + ": config");
+                     // Files written before these keys existed hold networks on grid
+                     // features with learned queries.
+                     Json j = config;
+                     if (j.is_object()) {
+                       if (!j.contains("vl_input")) j["vl_input"] = "latent";
+                       if (!j.contains("query_selection")) j["query_selection"] = false;
+                       if (!j.contains("similarity_channels")) j["similarity_channels"] = 0;
+                     }
+                     const GroundingNetConfig c = GroundingNetConfig::from_json(j, path + ": config");
                      net = GroundingNet(c, torch::zeros({c.vocabulary.size(), c.word_dim}));
                      net->load(archive);
                    });

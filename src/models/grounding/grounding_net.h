@@ -42,8 +42,12 @@ class GroundingNetImpl : public torch::nn::Module {
   TokenBatch tokenize(const std::vector<std::string>& texts) const;
 
   // The rows this network reads of a scene: at most config().max_vertices,
-  // a fixed draw (seed 0) for inference. kept: [G'] rows of `scene`.
-  GroundingScene input_scene(const GroundingScene& scene, torch::Tensor* kept = nullptr) const;
+  // a fixed draw (seed 0) for inference. kept: [G'] rows of `scene`. With
+  // vl_input "decoded", a scene that still holds grid features (width !=
+  // vl_dim) has its kept rows decoded by `vl_decoder` (the map's VL decoder;
+  // higs::Error when it is missing).
+  GroundingScene input_scene(const GroundingScene& scene, torch::Tensor* kept = nullptr,
+                             VlDecoder vl_decoder = nullptr) const;
 
   // Scene features once per scene ([G, encoder_channels], G <= max_vertices);
   // the decoder reuses them per batch.

@@ -101,17 +101,40 @@ GroundingScene grounding_scene_from_cloud(const torch::Tensor& points, const tor
   return g;
 }
 
+GroundingScene decode_scene_features(const GroundingScene& scene, VlDecoder decoder, torch::ScalarType storage) {
+  const int64_t g = scene.size(), in = decoder->config().input_dim;
+  if (scene.vl.size(1) != in) {
+    throw Error("grounding scene: VL features of width " + std::to_string(scene.vl.size(1)) +
+                ", the VL decoder reads " + std::to_string(in));
+  }
+  torch::NoGradGuard no_grad;
+  const bool was_training = decoder->is_training();
+  decoder->eval();
+  torch::Tensor out = torch::empty({g, int64_t(decoder->config().output_dim)}, scene.vl.options().dtype(storage));
+  constexpr int64_t kChunk = 8192;
+  for (int64_t start = 0; start < g; start += kChunk) {
+    const int64_t end = std::min(g, start + kChunk);
+    out.slice(0, start, end).copy_(unit_rows(decoder->forward(scene.vl.slice(0, start, end).to(torch::kFloat32))));
+  }
+  if (was_training) decoder->train();
+  GroundingScene s = scene;
+  s.vl = out;
+  return s;
+}
+
 GroundingScene subsample_scene(const GroundingScene& scene, int64_t max_vertices, uint64_t seed, torch::Tensor* kept) {
   TORCH_CHECK(max_vertices > 0, "subsample_scene: max_vertices must be > 0");
   const int64_t g = scene.size();
   if (g <= max_vertices) {
     if (kept) *kept = torch::arange(g, torch::kInt64);
-    return scene;
+    GroundingScene s = scene;
+    s.vl = scene.vl.to(torch::kFloat32);
+    return s;
   }
   auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
   const torch::Tensor rows = std::get<0>(torch::randperm(g, gen, torch::kInt64).slice(0, 0, max_vertices).sort());
   GroundingScene s = scene;
-  s.vl = scene.vl.index_select(0, rows);
+  s.vl = scene.vl.index_select(0, rows).to(torch::kFloat32);
   if (scene.sdf.defined()) s.sdf = scene.sdf.index_select(0, rows);
   s.coords = scene.coords.index_select(0, rows);
   s.centroid_offset = scene.centroid_offset.index_select(0, rows);

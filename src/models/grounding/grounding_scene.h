@@ -17,7 +17,7 @@
 namespace higs {
 
 struct GroundingScene {
-  torch::Tensor vl;               // [G, D] float32
+  torch::Tensor vl;               // [G, D] float32 (float16 where a room stores decoded features; see below)
   torch::Tensor sdf;              // [G, 8] float32; undefined for a raw cloud
   torch::Tensor coords;           // [G,3] float32 world: vertex positions (map) or voxel means (cloud)
   torch::Tensor centroid_offset;  // [G,3] float32: (c_i - v_i) / voxel (0 for map vertices)
@@ -46,9 +46,18 @@ GroundingScene grounding_scene_from_map(const SdfMap& map, const std::string& wh
 // feature, centroid offset from the cell centre in voxels.
 GroundingScene grounding_scene_from_cloud(const torch::Tensor& points, const torch::Tensor& features, double voxel_m);
 
+// The scene with f_i replaced by the VL decoder's unit output at the vertex
+// (GroundingNetConfig::vl_input "decoded"): [G, 768], decoded in chunks of
+// 8192 rows without gradient, stored as `storage` (float16 halves the
+// memory of the rooms a training run holds; subsample_scene returns
+// float32). Throws higs::Error when the decoder's input width is not D.
+GroundingScene decode_scene_features(const GroundingScene& scene, VlDecoder decoder,
+                                     torch::ScalarType storage = torch::kFloat32);
+
 // At most max_vertices rows of `scene`, drawn uniformly without replacement
 // from `seed` (all rows, in order, when it has no more), neighbours
-// recomputed among them. kept (optional): [G'] int64 rows of `scene`.
+// recomputed among them; vl as float32. kept (optional): [G'] int64 rows
+// of `scene`.
 GroundingScene subsample_scene(const GroundingScene& scene, int64_t max_vertices, uint64_t seed,
                                torch::Tensor* kept = nullptr);
 

@@ -29,6 +29,10 @@ TextEncoderImpl::TextEncoderImpl(const GroundingNetConfig& config, const torch::
       "transformer", torch::nn::TransformerEncoder(torch::nn::TransformerEncoderOptions(layer, config.text_layers)));
 }
 
+torch::Tensor TextEncoderImpl::word_vectors(const torch::Tensor& tokens) const {
+  return word_vectors_.index_select(0, tokens.reshape({-1})).view({tokens.size(0), tokens.size(1), -1});
+}
+
 torch::Tensor TextEncoderImpl::forward(const torch::Tensor& tokens) {
   TORCH_CHECK(tokens.dim() == 2 && tokens.scalar_type() == torch::kInt64 && tokens.size(1) >= 1 &&
                   tokens.size(1) <= max_tokens_,

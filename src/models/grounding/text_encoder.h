@@ -31,6 +31,9 @@ class TextEncoderImpl : public torch::nn::Module {
   // tokens: [B,L] int64 ids with L <= max_tokens, padded with TextVocabulary::kPad.
   // returns: [L,B,text_width] (sequence first, as the attention layers take it).
   torch::Tensor forward(const torch::Tensor& tokens);
+  // The frozen word vectors of the tokens: [B,L,word_dim] (rows of padding
+  // and unknown tokens are 0).
+  torch::Tensor word_vectors(const torch::Tensor& tokens) const;
 
  private:
   int64_t max_tokens_;

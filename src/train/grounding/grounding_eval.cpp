@@ -13,7 +13,8 @@ Json GroundingEvaluation::to_json() const {
   return j;
 }
 
-GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<GroundingRoom>& rooms, int batch) {
+GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<GroundingRoom>& rooms, int batch,
+                                       VlDecoder vl_decoder) {
   torch::NoGradGuard no_grad;
   const bool was_training = net->is_training();
   net->eval();
@@ -21,7 +22,7 @@ GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<Grou
   double total_s = 0;
   for (const GroundingRoom& room : rooms) {
     const auto t0 = Clock::now();
-    const GroundingScene input = net->input_scene(room.scene);
+    const GroundingScene input = net->input_scene(room.scene, nullptr, vl_decoder);
     const torch::Tensor encoded = net->encode_scene(input);
     for (size_t start = 0; start < room.utterances.size(); start += size_t(batch)) {
       const size_t end = std::min(room.utterances.size(), start + size_t(batch));

@@ -23,7 +23,10 @@ struct GroundingEvaluation {
 };
 
 // Runs the network (eval mode, no gradient) over every utterance of the
-// rooms, `batch` queries per decoder call.
-GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<GroundingRoom>& rooms, int batch = 16);
+// rooms, `batch` queries per decoder call. vl_decoder: decodes the rooms'
+// grid features for a network that reads decoded ones (not needed when the
+// rooms hold decoded features already, decode_grounding_rooms).
+GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<GroundingRoom>& rooms, int batch = 16,
+                                       VlDecoder vl_decoder = nullptr);
 
 }  // namespace higs

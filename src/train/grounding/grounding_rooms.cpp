@@ -75,6 +75,15 @@ std::vector<int64_t> query_target_positions(const std::vector<std::string>& word
   return target_word_positions(words);
 }
 
+void decode_grounding_rooms(std::vector<GroundingRoom>& rooms, VlDecoder vl_decoder) {
+  Progress progress("decoding VL features", int64_t(rooms.size()));
+  for (GroundingRoom& room : rooms) {
+    room.scene = decode_scene_features(room.scene, vl_decoder, torch::kHalf);
+    progress.advance();
+  }
+  progress.finish();
+}
+
 std::vector<GroundingRoom> prepare_grounding_rooms(const TrainingRoomsConfig& rooms,
                                                    const std::vector<uint64_t>& seeds,
                                                    const SdfMapRunConfig& mapping, const RoomMappers& mappers,

@@ -63,6 +63,11 @@ std::vector<GroundingRoom> prepare_grounding_rooms(const TrainingRoomsConfig& ro
                                                    const SdfMapRunConfig& mapping, const RoomMappers& mappers,
                                                    const std::string& cache_dir, int64_t object_points);
 
+// Replaces every room's f_i by the VL decoder's unit output, stored as
+// float16 (decode_scene_features; ~77 MB per room of 50k vertices instead of
+// 154): for networks with vl_input "decoded", decoded once per run.
+void decode_grounding_rooms(std::vector<GroundingRoom>& rooms, VlDecoder vl_decoder);
+
 // Positions in `words` (TextVocabulary::tokenize_words of the utterance)
 // of the words that name the query's target: the first occurrence of its
 // category (compounds joined) and the colour word right before it when the

@@ -140,6 +140,7 @@ int gt_load(const std::string& path, GroundingNet& net, torch::optim::Adam& opt,
     h.giou = e.at("giou").get<double>();
     h.mask_bce = e.at("mask_bce").get<double>();
     h.mask_dice = e.at("mask_dice").get<double>();
+    h.selection = e.value("selection", 0.0);
     r.history.push_back(h);
   }
   return meta.at("epoch").get<int>();
@@ -154,7 +155,8 @@ double grounding_training_step(GroundingNet& net, torch::optim::Optimizer& optim
   TORCH_CHECK(!items.empty(), "grounding_training_step: no item");
   optimizer.zero_grad();
   const double scale = 1.0 / double(items.size());
-  torch::Tensor sums = torch::zeros({6}, torch::kFloat64);  // total, token, l1, giou, bce, dice
+  // total, token, l1, giou, bce, dice, selection bce, selection dice
+  torch::Tensor sums = torch::zeros({8}, torch::kFloat64);
   for (size_t i = size_t(engine.rank()); i < items.size(); i += size_t(engine.world_size())) {
     const GroundingRoom& room = rooms[items[i].first];
     std::vector<std::string> texts;
@@ -171,7 +173,9 @@ double grounding_training_step(GroundingNet& net, torch::optim::Optimizer& optim
     }
     const GroundingLossTerms l = grounding_loss(net->forward(scene, batch), targets, ~batch.padding, config.loss);
     (l.total * scale).backward();
-    sums += torch::tensor({l.total.item<double>(), l.token, l.l1, l.giou, l.mask_bce, l.mask_dice}, torch::kFloat64) *
+    sums += torch::tensor({l.total.item<double>(), l.token, l.l1, l.giou, l.mask_bce, l.mask_dice, l.selection_bce,
+                           l.selection_dice},
+                          torch::kFloat64) *
             scale;
   }
   const std::vector<torch::Tensor> params = net->parameters();
@@ -185,6 +189,8 @@ double grounding_training_step(GroundingNet& net, torch::optim::Optimizer& optim
     terms->giou = sums[3].item<double>();
     terms->mask_bce = sums[4].item<double>();
     terms->mask_dice = sums[5].item<double>();
+    terms->selection_bce = sums[6].item<double>();
+    terms->selection_dice = sums[7].item<double>();
   }
   return sums[0].item<double>();
 }
@@ -225,6 +231,7 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
     nc.vocabulary = TextVocabulary::from_texts(texts, compounds);
   }
   for (size_t r : train) res.utterances += int(rooms[r].utterances.size());
+  if (nc.vl_input == "decoded") decode_grounding_rooms(rooms, mappers.vl_decoder);
   torch::manual_seed(c.seed);
   GroundingNet net(nc, synthetic_word_vectors(nc.vocabulary, synth::SemanticTable(c.synth.semantics)));
   net->train();
@@ -262,9 +269,11 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
       e.giou += t.giou / double(steps);
       e.mask_bce += t.mask_bce / double(steps);
       e.mask_dice += t.mask_dice / double(steps);
-      char note[128];
-      std::snprintf(note, sizeof(note), "epoch %d loss %.3f (token %.3f l1 %.3f giou %.3f bce %.3f dice %.3f)",
-                    epoch + 1, total, t.token, t.l1, t.giou, t.mask_bce, t.mask_dice);
+      e.selection += (t.selection_bce + t.selection_dice) / double(steps);
+      char note[160];
+      std::snprintf(note, sizeof(note), "epoch %d loss %.3f (token %.3f l1 %.3f giou %.3f bce %.3f dice %.3f sel %.3f)",
+                    epoch + 1, total, t.token, t.l1, t.giou, t.mask_bce, t.mask_dice,
+                    t.selection_bce + t.selection_dice);
       progress.set_note(note);
       progress.advance();
     }
@@ -282,8 +291,10 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
         (last || (c.checkpoint_every > 0 && (epoch + 1) % c.checkpoint_every == 0))) {
       gt_save(checkpoint_path, epoch + 1, net, opt, swa, swa_count, c, res);
     }
-    spdlog::info("train grounding: epoch {} loss {:.4f} (token {:.4f}, L1 {:.4f}, GIoU {:.4f}, BCE {:.4f}, dice {:.4f})",
-                 epoch + 1, e.total, e.token, e.l1, e.giou, e.mask_bce, e.mask_dice);
+    spdlog::info(
+        "train grounding: epoch {} loss {:.4f} (token {:.4f}, L1 {:.4f}, GIoU {:.4f}, BCE {:.4f}, dice {:.4f}, "
+        "selection {:.4f})",
+        epoch + 1, e.total, e.token, e.l1, e.giou, e.mask_bce, e.mask_dice, e.selection);
   }
   progress.finish();
   res.epochs_done = std::max(res.epochs_done, start);

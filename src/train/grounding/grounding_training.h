@@ -35,7 +35,7 @@ struct GroundingTrainingConfig : TrainingRoomsConfig {
   GroundingLossConfig loss;
   SdfMapRunConfig mapping;  // how each room is mapped (once; cached)
   int epochs = 15;
-  double learning_rate = 5e-4;
+  double learning_rate = 1e-3;
   int utterances_per_item = 8;
   int items_per_step = 2;
   // Utterances of a room per epoch, a fresh random subset each epoch (a room
@@ -57,6 +57,7 @@ struct GroundingTrainingResult {
   GroundingNet net{nullptr};  // eval mode (the SWA weights when swa_epochs > 0)
   struct Epoch {
     double total = 0, token = 0, l1 = 0, giou = 0, mask_bce = 0, mask_dice = 0;
+    double selection = 0;  // selection BCE + dice (unweighted), 0 without query selection
     Json to_json() const;
   };
   std::vector<Epoch> history;

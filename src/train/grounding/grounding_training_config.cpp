@@ -75,7 +75,7 @@ void GroundingTrainingConfig::validate(const std::string& path) const {
 
 Json GroundingTrainingResult::Epoch::to_json() const {
   return {{"total", total}, {"token", token}, {"l1", l1}, {"giou", giou}, {"mask_bce", mask_bce},
-          {"mask_dice", mask_dice}};
+          {"mask_dice", mask_dice}, {"selection", selection}};
 }
 
 }  // namespace higs

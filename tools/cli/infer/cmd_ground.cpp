@@ -52,8 +52,13 @@ void run_ground_network(const GroundOptions& o, const SdfMap& map, const std::op
                         StagedFolder& staged) {
   const std::string model_path = o.model.empty() ? default_weights_path("grounding.pt") : o.model;
   GroundingNet net = load_grounding_net(model_path);
+  VlDecoder vl_decoder{nullptr};
+  if (net->config().vl_input == "decoded") {
+    const std::string vl_path = o.vl_decoder.empty() ? default_weights_path("vl_decoder.pt") : o.vl_decoder;
+    vl_decoder = sdf_map_vl_field(map, load_vl_decoder(vl_path), o.input.map, 0, o.input.allow_other_decoder)->decoder();
+  }
   const GroundingScene scene =
-      net->input_scene(grounding_scene_from_map(map, "ground: '" + o.input.map + "'"));
+      net->input_scene(grounding_scene_from_map(map, "ground: '" + o.input.map + "'"), nullptr, vl_decoder);
   torch::NoGradGuard no_grad;
   const TokenBatch batch = net->tokenize({o.text});
   const GroundingPrediction last = net->forward(scene, batch).back();
