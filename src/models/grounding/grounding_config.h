@@ -2,8 +2,8 @@
 // paper): the FPT encoder over the fine-level vertices, the text encoder and
 // the Locate-3D-style decoder. Two presets: paper() (Locate-3D's decoder: 256
 // queries, 8 layers, width 768, 12 heads; an encoder of the same width) and
-// cpu(), the default, sized so that one epoch over ~30 rooms takes about a
-// minute on two CPU cores (the decoder's cost grows with vertices x
+// cpu(), the default, sized so that one epoch over 42 rooms x 32 utterances
+// takes ~4.5 min on one CPU core (the decoder's cost grows with vertices x
 // utterances x width^2 per layer; widths 64, 3 decoder layers, 8192 vertices).
 // cpu() also reads the decoded VL features and selects its queries from the
 // vertices (see vl_input and query_selection); paper() keeps the grid

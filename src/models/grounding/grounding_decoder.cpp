@@ -18,12 +18,9 @@ torch::Tensor decoder_attend(torch::nn::MultiheadAttention& attn, const torch::T
   return std::get<0>(attn->forward(q, k, v, key_padding, /*need_weights=*/false));
 }
 
-// [B,k] int64: per row of scores [B,G], greedily the best vertices at least
-// `spacing` apart (coords [G,3], same units), k = min(m, G); when too few are
-// that far apart, the best remaining ones fill up. Non-maximum suppression on
-// the relevance, so the queries start on different objects instead of all
-// on the best one.
-torch::Tensor selected_vertices(const torch::Tensor& scores, const torch::Tensor& coords, int64_t m, double spacing) {
+}  // namespace
+
+torch::Tensor select_spaced_vertices(const torch::Tensor& scores, const torch::Tensor& coords, int64_t m, double spacing) {
   const torch::Tensor s = scores.detach().to(torch::kCPU, torch::kFloat32).contiguous();
   const torch::Tensor c = coords.detach().to(torch::kCPU, torch::kFloat32).contiguous();
   const int64_t b = s.size(0), g = s.size(1), k = std::min(m, g);
@@ -60,8 +57,6 @@ torch::Tensor selected_vertices(const torch::Tensor& scores, const torch::Tensor
   }
   return out.to(scores.device());
 }
-
-}  // namespace
 
 GroundingDecoderLayerImpl::GroundingDecoderLayerImpl(const GroundingNetConfig& config) {
   const int w = config.decoder_width, h = config.decoder_heads;
@@ -248,7 +243,7 @@ std::pair<torch::Tensor, torch::Tensor> GroundingDecoderImpl::initial_queries(co
   if (!query_selection_) return {query_embed_.unsqueeze(1).expand({-1, batch, -1}), query_pos_.unsqueeze(1)};
   // The ranking picks vertices; gradients reach the picked features, not the
   // choice (as DINO's query selection).
-  const torch::Tensor top = selected_vertices(selection, coords_norm, m, spacing).t();  // [k,B]
+  const torch::Tensor top = select_spaced_vertices(selection, coords_norm, m, spacing).t();  // [k,B]
   const int64_t k = top.size(0);
   if (picked) *picked = top;
   const torch::Tensor rows = top.unsqueeze(-1).expand({k, batch, w});

@@ -41,16 +41,22 @@ TokenBatch GroundingNetImpl::tokenize(const std::vector<std::string>& texts) con
 
 namespace {
 
-// [B,L] float 0/1 at target_word_positions of each query (every word when
-// the rule finds none), the positions proposal_confidence reads too.
+// The positions that name a query's target: target_word_positions, or
+// every word when the rule finds none. The similarity prior averages over
+// them and the answer is the proposal most confident at them.
+std::vector<int64_t> answer_word_positions(const std::vector<std::string>& words) {
+  std::vector<int64_t> positions = target_word_positions(words);
+  if (positions.empty()) {
+    for (size_t i = 0; i < words.size(); ++i) positions.push_back(int64_t(i));
+  }
+  return positions;
+}
+
+// [B,L] float 0/1 at answer_word_positions of each query.
 torch::Tensor target_word_mask(const TokenBatch& batch) {
   torch::Tensor out = torch::zeros(batch.tokens.sizes());
   for (size_t b = 0; b < batch.words.size(); ++b) {
-    std::vector<int64_t> positions = target_word_positions(batch.words[b]);
-    if (positions.empty()) {
-      for (size_t i = 0; i < batch.words[b].size(); ++i) positions.push_back(int64_t(i));
-    }
-    for (int64_t p : positions) out[int64_t(b)][p] = 1.0f;
+    for (int64_t p : answer_word_positions(batch.words[b])) out[int64_t(b)][p] = 1.0f;
   }
   return out.to(batch.tokens.device());
 }
@@ -98,12 +104,8 @@ namespace {
 // [M]: mean sigmoid token confidence of every proposal at the target's words.
 torch::Tensor proposal_confidence(const GroundingPrediction& prediction, const TokenBatch& batch, int64_t b) {
   TORCH_CHECK(b >= 0 && b < prediction.token_logits.size(0), "grounding: no query ", b);
-  std::vector<int64_t> positions = target_word_positions(batch.words[size_t(b)]);
-  if (positions.empty()) {
-    for (size_t i = 0; i < batch.words[size_t(b)].size(); ++i) positions.push_back(int64_t(i));
-  }
   return torch::sigmoid(prediction.token_logits[b].detach())
-      .index_select(1, torch::tensor(positions, torch::kInt64))
+      .index_select(1, torch::tensor(answer_word_positions(batch.words[size_t(b)]), torch::kInt64))
       .mean(1);
 }
 

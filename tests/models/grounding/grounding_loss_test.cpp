@@ -71,6 +71,24 @@ TEST(GroundingLoss, PerfectPredictionHasNearZeroTerms) {
   EXPECT_GT(w.total.item<double>(), t.total.item<double>());
 }
 
+TEST(GroundingLoss, SelectionTermOfHandValues) {
+  // Selection logits over the five vertices, counted once (not per layer):
+  // BCE mean and dice against the target's vertex mask.
+  LossFixture f;
+  const GroundingLossTerms none = grounding_loss({f.p, f.p}, {f.t}, f.valid, GroundingLossConfig());
+  EXPECT_EQ(none.selection_bce, 0.0);
+  f.p.selection_logits = torch::tensor({{0.0, 0.0, std::log(3.0), 0.0, 0.0}}, torch::kFloat64);
+  const GroundingLossConfig c;
+  const GroundingLossTerms t = grounding_loss({f.p, f.p}, {f.t}, f.valid, c);
+  // p = 0.5 at four negatives, 0.75 at the positive.
+  const double bce = (4 * std::log(2.0) - std::log(0.75)) / 5;
+  const double dice = 1 - (2 * 0.75 + 1) / (4 * 0.5 + 0.75 + 1 + 1);
+  EXPECT_NEAR(t.selection_bce, bce, 1e-12);
+  EXPECT_NEAR(t.selection_dice, dice, 1e-12);
+  EXPECT_NEAR(t.total.item<double>() - none.total.item<double>(), c.selection_bce * bce + c.selection_dice * dice,
+              1e-9);
+}
+
 TEST(GroundingLoss, PaddingPositionsDoNotCount) {
   LossFixture f;
   const GroundingLossTerms base = grounding_loss({f.p}, {f.t}, f.valid, GroundingLossConfig());

@@ -1,7 +1,8 @@
 // The grounding network on a small random scene: output shapes for M, L_max
 // and G, permutation equivariance of the mask logits in the vertices, one
 // training step lowering the loss, both configurations (CPU and the paper's
-// sizes) running one step, and the weight file round trip.
+// sizes) running one step, the weight file round trip, the selection prior,
+// the spaced query selection against a reference and the decoded input.
 #include "models/grounding/grounding_net.h"
 
 #include <gtest/gtest.h>
@@ -9,6 +10,7 @@
 
 #include "core/base/error.h"
 #include "core/synth/semantics.h"
+#include "models/decoders/vl_decoder.h"
 #include "models/encoders/fpt_block.h"
 #include "support/test_util.h"
 
@@ -167,6 +169,74 @@ TEST(GroundingNet, WeightFileRoundTrip) {
   const GroundingScene s = random_scene(30, c.vl_dim, 6);
   const TokenBatch batch = net->tokenize({"the red chair"});
   EXPECT_TRUE(torch::allclose(net->forward(s, batch).back().boxes, back->forward(s, batch).back().boxes));
+}
+
+TEST(GroundingNet, SelectionStartsAsTheTrainingFreeScoreOfTheTargetWords) {
+  // At initialisation the relevance of vertex g is 10 cos(f_g, e) - 5
+  // averaged over the target's words ("red", "chair"): the similarity prior.
+  const GroundingNetConfig c = small_config();
+  ASSERT_TRUE(c.query_selection);
+  ASSERT_GT(c.similarity_channels, 0);
+  GroundingNet net = make_net(c);
+  torch::NoGradGuard no_grad;
+  const GroundingScene s = random_scene(40, c.vl_dim, 7);
+  const TokenBatch batch = net->tokenize({"the red chair next to the table"});
+  const auto layers = net->forward(s, batch);
+  const synth::SemanticTable table;
+  const torch::Tensor unit = s.vl / s.vl.norm(2, 1, true);
+  const torch::Tensor red = table.color_embedding("red"), chair = table.category_embedding("chair");
+  const torch::Tensor expected =
+      10.0 * 0.5 * (unit.matmul(red / red.norm()) + unit.matmul(chair / chair.norm())) - 5.0;
+  ASSERT_TRUE(layers[0].selection_logits.defined());
+  EXPECT_TRUE(torch::allclose(layers[0].selection_logits[0], expected, 1e-4, 1e-4));
+  EXPECT_TRUE(layers.back().selection_logits.equal(layers[0].selection_logits));
+}
+
+TEST(GroundingNet, SpacedSelectionMatchesTheGreedyReference) {
+  torch::manual_seed(8);
+  const torch::Tensor coords = torch::rand({300, 3});
+  const torch::Tensor scores = torch::randn({2, 300});
+  const double spacing = 0.2;
+  const torch::Tensor picked = select_spaced_vertices(scores, coords, 12, spacing);
+  ASSERT_EQ(picked.sizes(), (std::vector<int64_t>{2, 12}));
+  for (int64_t b = 0; b < 2; ++b) {
+    // Reference: walk all vertices by descending score, keep the ones far
+    // from every kept one.
+    const torch::Tensor order = std::get<1>(scores[b].sort(0, true));
+    std::vector<int64_t> kept;
+    for (int64_t i = 0; i < 300 && kept.size() < 12; ++i) {
+      const int64_t v = order[i].item<int64_t>();
+      bool far = true;
+      for (int64_t j : kept) far = far && (coords[v] - coords[j]).norm().item<double>() >= spacing;
+      if (far) kept.push_back(v);
+    }
+    for (size_t k = 0; k < kept.size(); ++k) EXPECT_EQ(picked[b][int64_t(k)].item<int64_t>(), kept[k]) << b << " " << k;
+  }
+  // Too few far-apart vertices: the best remaining ones fill up, no repeats.
+  const torch::Tensor tight = select_spaced_vertices(scores, coords * 0.01, 12, spacing);
+  EXPECT_EQ(std::get<0>(at::_unique(tight[0])).size(0), 12);
+  EXPECT_EQ(tight[0][0].item<int64_t>(), scores[0].argmax().item<int64_t>());
+}
+
+TEST(GroundingNet, DecodedInputNeedsTheVlDecoderForGridFeatures) {
+  GroundingNetConfig c = small_config();
+  GroundingNet net = make_net(c);
+  const GroundingScene grid_features = random_scene(30, 128, 9);
+  EXPECT_THROW(net->input_scene(grid_features), Error);
+  VlDecoder decoder{VlDecoderConfig()};
+  const GroundingScene decoded = net->input_scene(grid_features, nullptr, decoder);
+  ASSERT_EQ(decoded.vl.size(1), 768);
+  torch::NoGradGuard no_grad;
+  decoder->eval();
+  const torch::Tensor direct = decoder->forward(grid_features.vl);
+  EXPECT_TRUE(torch::allclose(decoded.vl, direct / direct.norm(2, 1, true), 1e-5, 1e-5));
+  // Stored as float16 (the rooms of a training run), read back as float32.
+  const GroundingScene half = decode_scene_features(grid_features, decoder, torch::kHalf);
+  EXPECT_EQ(half.vl.scalar_type(), torch::kHalf);
+  const GroundingScene read = subsample_scene(half, 1000, 0);
+  EXPECT_EQ(read.vl.scalar_type(), torch::kFloat32);
+  EXPECT_TRUE(torch::allclose(read.vl, decoded.vl, 1e-3, 1e-3));
+  EXPECT_THROW(decode_scene_features(random_scene(30, 64, 9), decoder), Error);
 }
 
 }  // namespace

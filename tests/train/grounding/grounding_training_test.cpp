@@ -54,7 +54,7 @@ GroundingRoom hand_made_room(uint64_t seed) {
   s.cell_origin = Eigen::Vector3d::Constant(-0.05);
   s.coords = s.ijk.to(torch::kFloat32) * 0.1f;
   s.centroid_offset = torch::zeros({120, 3});
-  s.vl = torch::randn({120, 128});
+  s.vl = torch::randn({120, GroundingNetConfig().vl_dim});  // decoded-feature width
   s.sdf = torch::randn({120, 8}) * 0.1;
   s.neighbours = hash_neighbours(s.ijk, 1);
   const std::vector<std::pair<std::string, std::string>> names{{"chair", "red"}, {"table", ""}};
