@@ -113,10 +113,11 @@ GroundingDecoderImpl::GroundingDecoderImpl(const GroundingNetConfig& config)
     if (k > 1) token_weights_ = register_module("token_weights", torch::nn::Linear(w, k - 1));
     similarity_mlp_ = register_module("similarity_mlp", decoder_mlp(k, w, w));
     similarity_mask_ = register_module("similarity_mask", torch::nn::Linear(w, k));
-    // Priors (as the focal prior of the token logits): every mask and the
-    // selection start as "vertices that look like the target's words", i.e.
-    // the training-free score 10 cos(f_g, e_target) - 5 (matches ~0.9,
-    // other vertices ~0.05 in the synthetic world).
+    // Priors (as the focal prior of the token logits): the selection starts
+    // as the training-free score 10 cos(f_g, e_target) - 5 (matches ~0.9,
+    // other vertices ~0.05 in the synthetic world), every mask with
+    // 10 cos(f_g, e_target) added (no offset: the Gaussian prior around the
+    // query's vertex pushes the far vertices down).
     torch::NoGradGuard no_grad;
     similarity_mask_->weight.zero_();
     similarity_mask_->bias.zero_();
@@ -135,8 +136,10 @@ GroundingDecoderImpl::GroundingDecoderImpl(const GroundingNetConfig& config)
     norm_text_fusion_ = register_module("norm_text_fusion", decoder_norm(w));
     selection_head_ = register_module("selection_head", torch::nn::Linear(w, 1));
     torch::NoGradGuard no_grad;
-    selection_head_->weight.zero_();  // the similarity prior decides at first
-    selection_head_->bias.zero_();
+    if (similarity_channels_ > 0) {  // the similarity prior decides at first
+      selection_head_->weight.zero_();
+      selection_head_->bias.zero_();
+    }
     mask_sigma_ = register_parameter("mask_sigma", torch::full({1}, std::log(std::expm1(0.4))));
     if (similarity_channels_ > 0) {
       relation_mlp_ = register_module("relation_mlp", decoder_mlp(4 * similarity_channels_, w, w));
@@ -174,7 +177,7 @@ GroundingPrediction GroundingDecoderImpl::heads(const torch::Tensor& queries, co
   }
   if (reference_d2.defined()) {
     // Gaussian prior around each selected query's vertex, in metres.
-    const torch::Tensor sigma = torch::softplus(mask_sigma_) / frame.scale;
+    const torch::Tensor sigma = torch::softplus(mask_sigma_).clamp_min(1e-3) / frame.scale;
     p.mask_logits = p.mask_logits - reference_d2 / (2 * sigma * sigma) *
                                         reference_valid.to(reference_d2.scalar_type()).view({1, -1, 1});
   }

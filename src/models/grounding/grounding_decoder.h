@@ -56,8 +56,9 @@ class GroundingDecoderLayerImpl : public torch::nn::Module {
 TORCH_MODULE(GroundingDecoderLayer);
 
 // [B,k] int64, k = min(m, G): per row of scores [B,G], greedily the best
-// vertices at least `spacing` apart (coords [G,3], same units); when fewer
-// are that far apart, the best remaining ones fill up. Non-maximum
+// vertices at least `spacing` apart (coords [G,3], same units) among the
+// max(64 m, 1024) best; when fewer of those are that far apart, the best
+// remaining ones fill up. Non-maximum
 // suppression on the relevance, so that selected queries start on different
 // objects instead of all on the best one.
 torch::Tensor select_spaced_vertices(const torch::Tensor& scores, const torch::Tensor& coords, int64_t m,

@@ -79,7 +79,9 @@ TEST(GroundingLoss, SelectionTermOfHandValues) {
   EXPECT_EQ(none.selection_bce, 0.0);
   f.p.selection_logits = torch::tensor({{0.0, 0.0, std::log(3.0), 0.0, 0.0}}, torch::kFloat64);
   const GroundingLossConfig c;
-  const GroundingLossTerms t = grounding_loss({f.p, f.p}, {f.t}, f.valid, c);
+  GroundingPrediction later = f.p;  // a later layer's copy is not counted
+  later.selection_logits = torch::full({1, 5}, 3.0, torch::kFloat64);
+  const GroundingLossTerms t = grounding_loss({f.p, later}, {f.t}, f.valid, c);
   // p = 0.5 at four negatives, 0.75 at the positive.
   const double bce = (4 * std::log(2.0) - std::log(0.75)) / 5;
   const double dice = 1 - (2 * 0.75 + 1) / (4 * 0.5 + 0.75 + 1 + 1);

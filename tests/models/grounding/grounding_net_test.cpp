@@ -212,10 +212,38 @@ TEST(GroundingNet, SpacedSelectionMatchesTheGreedyReference) {
     }
     for (size_t k = 0; k < kept.size(); ++k) EXPECT_EQ(picked[b][int64_t(k)].item<int64_t>(), kept[k]) << b << " " << k;
   }
+  // More vertices than candidates, the best ones clustered: the walk stops
+  // at the max(64 m, 1024) best (the documented cap) and fills up from them.
+  torch::Tensor many = torch::rand({3000, 3});
+  torch::Tensor clustered = torch::randn({1, 3000});
+  clustered.slice(1, 0, 1500).add_(10.0);
+  many.slice(0, 0, 1500).mul_(0.001);  // the 1500 best within 2 mm
+  const torch::Tensor capped = select_spaced_vertices(clustered, many, 12, spacing);
+  const torch::Tensor best = std::get<1>(clustered[0].topk(1024));
+  for (int64_t k = 0; k < 12; ++k) {
+    EXPECT_TRUE(best.eq(capped[0][k]).any().item<bool>()) << k;
+  }
+  EXPECT_EQ(std::get<0>(at::_unique(capped[0])).size(0), 12);
   // Too few far-apart vertices: the best remaining ones fill up, no repeats.
   const torch::Tensor tight = select_spaced_vertices(scores, coords * 0.01, 12, spacing);
   EXPECT_EQ(std::get<0>(at::_unique(tight[0])).size(0), 12);
   EXPECT_EQ(tight[0][0].item<int64_t>(), scores[0].argmax().item<int64_t>());
+}
+
+TEST(GroundingNet, FewerVerticesThanQueriesFillUpWithLearnedQueries) {
+  GroundingNetConfig c = small_config();
+  c.queries = 12;
+  GroundingNet net = make_net(c);
+  const GroundingScene s = random_scene(5, c.vl_dim, 10);
+  const TokenBatch batch = net->tokenize({"the red chair", "the biggest lamp"});
+  const auto layers = net->forward(s, batch);
+  EXPECT_EQ(layers.back().token_logits.sizes(), (std::vector<int64_t>{2, 12, batch.tokens.size(1)}));
+  EXPECT_EQ(layers.back().mask_logits.sizes(), (std::vector<int64_t>{2, 12, 5}));
+  EXPECT_TRUE(torch::isfinite(layers.back().mask_logits).all().item<bool>());
+  const auto l = grounding_loss(layers, {target_for(s, batch.tokens.size(1), 1), target_for(s, batch.tokens.size(1), 1)},
+                                ~batch.padding, {});
+  EXPECT_TRUE(std::isfinite(l.total.item<double>()));
+  l.total.backward();
 }
 
 TEST(GroundingNet, DecodedInputNeedsTheVlDecoderForGridFeatures) {
