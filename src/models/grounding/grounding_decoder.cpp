@@ -2,6 +2,7 @@
 
 #include <torch/nn/functional/normalization.h>
 
+#include "core/base/unit_rows.h"
 #include "models/grounding/box_ops.h"
 
 namespace higs {
@@ -208,7 +209,7 @@ torch::Tensor GroundingDecoderImpl::similarity_channels(const torch::Tensor& ver
   // cos(f_g, e_l) [B,G,L], scaled by 10 so that the MLP sees O(1) inputs
   // (category matches and mismatches differ by a few tenths).
   const torch::Tensor sim =
-      torch::einsum("gd,bld->bgl", {F::normalize(vertex_features, unit),
+      torch::einsum("gd,bld->bgl", {unit_rows(vertex_features),
                                     F::normalize(word_vectors.to(vertex_features.scalar_type()), unit)});
   TORCH_CHECK(target_words.defined() && target_words.sizes() == text_padding.sizes(),
               "GroundingDecoder: target_words must be [B,L] like text_padding");

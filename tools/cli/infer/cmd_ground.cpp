@@ -46,6 +46,16 @@ std::vector<Eigen::Vector3f> ground_points_vector(const torch::Tensor& p) {
   return out;
 }
 
+// The map's VL field through the VL decoder of --vl-decoder (default the
+// shipped one), checked against the decoder the map was made with; the path
+// goes to `path`.
+VlField ground_vl_field(const GroundOptions& o, const SdfMap& map, std::string* path) {
+  *path = o.vl_decoder.empty() ? default_weights_path("vl_decoder.pt") : o.vl_decoder;
+  VlField vl = sdf_map_vl_field(map, load_vl_decoder(*path), o.input.map, 0, o.input.allow_other_decoder);
+  vl->eval();
+  return vl;
+}
+
 // The network path: the map's fine VL level with its SDF features in, the
 // proposals ranked by their confidence at the target's words out.
 void run_ground_network(const GroundOptions& o, const SdfMap& map, const std::optional<GroundingPlotBox>& truth,
@@ -54,8 +64,8 @@ void run_ground_network(const GroundOptions& o, const SdfMap& map, const std::op
   GroundingNet net = load_grounding_net(model_path);
   VlDecoder vl_decoder{nullptr};
   if (net->config().vl_input == "decoded") {
-    const std::string vl_path = o.vl_decoder.empty() ? default_weights_path("vl_decoder.pt") : o.vl_decoder;
-    vl_decoder = sdf_map_vl_field(map, load_vl_decoder(vl_path), o.input.map, 0, o.input.allow_other_decoder)->decoder();
+    std::string vl_path;
+    vl_decoder = ground_vl_field(o, map, &vl_path)->decoder();
   }
   const GroundingScene scene =
       net->input_scene(grounding_scene_from_map(map, "ground: '" + o.input.map + "'"), nullptr, vl_decoder);
@@ -112,9 +122,8 @@ void run_ground(const AppState& state, GroundOptions o) {
   std::optional<GroundingPlotBox> truth;
   if (!o.truth.empty()) truth = GroundingPlotBox{{o.truth[0], o.truth[1], o.truth[2]}, {o.truth[3], o.truth[4], o.truth[5]}};
   if (o.method == "network") return run_ground_network(o, map, truth, staged);
-  const std::string vl_path = o.vl_decoder.empty() ? default_weights_path("vl_decoder.pt") : o.vl_decoder;
-  VlField vl = sdf_map_vl_field(map, load_vl_decoder(vl_path), o.input.map, 0, o.input.allow_other_decoder);
-  vl->eval();
+  std::string vl_path;
+  VlField vl = ground_vl_field(o, map, &vl_path);
   const synth::SemanticTable table;
   const torch::Tensor text = table.text_embedding(o.text);
 
