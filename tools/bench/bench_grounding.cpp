@@ -6,9 +6,13 @@
 // with the training world settings (the grounding rooms' cache is shared
 // with higs_train grounding). Top-1 box IoU with the target's ground-truth
 // box >= 0.25 / 0.5 gives Acc@25 / Acc@50, overall and per relation.
+// The "raw point cloud" row (the paper's Locate-3D on the raw cloud) runs
+// the network trained on the rooms' raw lifted clouds voxelised at the fine
+// voxel (higs_train grounding --input cloud) on the test rooms' clouds.
 // Memory per room: with SDF = SDF + VL grids (features and index tensors);
 // without SDF = VL grid; similarity = VL grid + its query points (the
-// fine-level vertices, 3 float32 each). Time: ms per query on the threads
+// fine-level vertices, 3 float32 each); raw cloud = its voxels x (3 + 768)
+// float32. Time: ms per query on the threads
 // given (scene encoding shared by a room's queries included).
 #include <CLI/CLI.hpp>
 
@@ -63,7 +67,7 @@ int main(int argc, char** argv) {
   CLI::App app("bench_grounding: the SDF-guided grounding network with and without SDF features, and "
                "training-free grounding, on held-out synthetic rooms");
   int rooms_wanted = 40;
-  std::string model, model_no_sdf, cache_dir;
+  std::string model, model_no_sdf, model_cloud, cache_dir;
   higs::bench::BenchOptions bo;
   app.add_option("--rooms", rooms_wanted,
                  "held-out room seeds (the first of 0..99, then 3000..3119, with split \"test\"; those without "
@@ -71,6 +75,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--model", model, "network with SDF features (default weights/grounding.pt)");
   app.add_option("--model-no-sdf", model_no_sdf, "network without (default weights/grounding_no_sdf.pt)");
+  app.add_option("--model-cloud", model_cloud,
+                 "network on the raw lifted cloud (default weights/grounding_cloud.pt)");
   app.add_option("--cache-dir", cache_dir, "the rooms' map cache (default as higs_train grounding)");
   higs::bench::add_bench_options(app, bo);
   return higs::bench::run_bench(app, bo, argc, argv, [&] {
@@ -113,14 +119,34 @@ int main(int argc, char** argv) {
       rows.push_back({name, evaluate_grounding(net, rooms, 16, mappers.vl_decoder), mb});
     }
     rows.push_back({"similarity (free)", similarity_grounding(rooms, mappers.vl_decoder), (vl_mb + points_mb) / nr});
+    {
+      GroundingRoomInput cloud = tc.input;
+      cloud.kind = "cloud";
+      const std::vector<GroundingRoom> cloud_rooms =
+          prepare_grounding_rooms(tc, seeds, tc.mapping, mappers, "", tc.object_points, cloud);
+      double cloud_mb = 0;
+      for (const auto& r : cloud_rooms) cloud_mb += double(r.map_bytes) / 1e6;
+      GroundingNet net =
+          load_grounding_net(model_cloud.empty() ? cli::default_weights_path("grounding_cloud.pt") : model_cloud);
+      rows.push_back({"network, raw cloud", evaluate_grounding(net, cloud_rooms, 16, mappers.vl_decoder),
+                      cloud_mb / double(cloud_rooms.size())});
+    }
     std::printf("\n%zu test rooms, %d utterances\n", rooms.size(), utterances);
     std::printf("%-20s %8s %8s %9s %10s %10s\n", "method", "Acc@25", "Acc@50", "mean IoU", "MB/room", "ms/query");
     Json results = Json::object();
     for (const auto& r : rows) {
       std::printf("%-20s %8.3f %8.3f %9.3f %10.3f %10.1f\n", r.name.c_str(), r.e.all.acc25(), r.e.all.acc50(),
-                  r.e.all.n ? r.e.all.iou_sum / r.e.all.n : 0.0, r.mb, r.e.ms_per_query);
+                  r.e.all.mean_iou(), r.mb, r.e.ms_per_query);
       results[r.name] = r.e.to_json();
       results[r.name]["mb_per_room"] = r.mb;
+    }
+    // Where the networks lose: the right object (peak vertex on the target),
+    // the box from the chosen proposal's mask, the best of all proposals.
+    std::printf("\n%-20s %10s %16s %16s\n", "diagnostics", "on target", "mask box @25/@50", "oracle @25/@50");
+    for (const auto& r : rows) {
+      if (r.e.oracle.n == 0) continue;  // the similarity row has no proposals
+      std::printf("%-20s %10.3f %7.3f / %-6.3f %7.3f / %-6.3f\n", r.name.c_str(), r.e.on_target_rate(),
+                  r.e.mask_box.acc25(), r.e.mask_box.acc50(), r.e.oracle.acc25(), r.e.oracle.acc50());
     }
     std::printf("\nper relation, Acc@25 / Acc@50:\n%-10s %5s", "relation", "n");
     for (const auto& r : rows) std::printf("  %-19s", r.name.c_str());

@@ -7,8 +7,32 @@
 
 namespace higs {
 
+namespace {
+
+double ge_iou(const torch::Tensor& box6, const ObjectBox& gt) {
+  const auto box = box6.to(torch::kFloat64).contiguous();
+  const double* b = box.data_ptr<double>();
+  return box_iou(Eigen::Vector3d(b[0], b[1], b[2]), Eigen::Vector3d(b[3], b[4], b[5]), gt.min, gt.max);
+}
+
+// xyzxyz of the vertices whose probability exceeds 0.5, each grown by half
+// a cell; the head's box when none does.
+torch::Tensor ge_mask_box(const GroundingAnswer& a, const GroundingScene& scene) {
+  const torch::Tensor on = a.vertex_probability.gt(0.5).nonzero().squeeze(1);
+  if (on.numel() == 0) return a.box;
+  const torch::Tensor c = scene.coords.index_select(0, on.to(scene.coords.device()));
+  const float h = float(0.5 * scene.voxel_m);
+  return torch::cat({std::get<0>(c.min(0)) - h, std::get<0>(c.max(0)) + h}).cpu();
+}
+
+}  // namespace
+
 Json GroundingEvaluation::to_json() const {
-  Json j = {{"all", all.to_json()}, {"ms_per_query", ms_per_query}};
+  Json j = {{"all", all.to_json()},
+            {"ms_per_query", ms_per_query},
+            {"mask_box", mask_box.to_json()},
+            {"oracle", oracle.to_json()},
+            {"on_target", on_target_rate()}};
   for (const auto& [r, t] : by_relation) j["by_relation"][r] = t.to_json();
   return j;
 }
@@ -22,7 +46,8 @@ GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<Grou
   double total_s = 0;
   for (const GroundingRoom& room : rooms) {
     const auto t0 = Clock::now();
-    const GroundingScene input = net->input_scene(room.scene, nullptr, vl_decoder);
+    torch::Tensor kept;
+    const GroundingScene input = net->input_scene(room.scene, &kept, vl_decoder);
     const torch::Tensor encoded = net->encode_scene(input);
     for (size_t start = 0; start < room.utterances.size(); start += size_t(batch)) {
       const size_t end = std::min(room.utterances.size(), start + size_t(batch));
@@ -31,14 +56,22 @@ GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<Grou
       const TokenBatch tokens = net->tokenize(texts);
       const GroundingPrediction last = net->decode(input, encoded, tokens).back();
       for (size_t k = start; k < end; ++k) {
-        const GroundingAnswer a = best_proposal(last, tokens, int64_t(k - start));
-        const ObjectBox& gt = room.objects.at(room.utterances[k].target_id);
-        const auto box = a.box.to(torch::kFloat64).contiguous();
-        const double* b = box.data_ptr<double>();
-        const double iou =
-            box_iou(Eigen::Vector3d(b[0], b[1], b[2]), Eigen::Vector3d(b[3], b[4], b[5]), gt.min, gt.max);
+        const int64_t b = int64_t(k - start);
+        const GroundingAnswer a = best_proposal(last, tokens, b);
+        const int target = room.utterances[k].target_id;
+        const ObjectBox& gt = room.objects.at(target);
+        const double iou = ge_iou(a.box, gt);
         out.all.add(iou);
         out.by_relation[room.utterances[k].relation].add(iou);
+        out.mask_box.add(ge_iou(ge_mask_box(a, input), gt));
+        double best = 0;
+        for (int64_t m = 0; m < last.boxes.size(1); ++m) best = std::max(best, ge_iou(last.boxes[b][m], gt));
+        out.oracle.add(best);
+        const auto mask = room.vertex_masks.find(target);
+        if (mask != room.vertex_masks.end()) {
+          const int64_t peak = kept[a.vertex_probability.argmax().item<int64_t>()].item<int64_t>();
+          out.on_target += mask->second[peak].item<float>() > 0.5f;
+        }
       }
     }
     total_s += seconds_since(t0);

@@ -1,7 +1,9 @@
 #include "train/grounding/grounding_rooms.h"
 
+#include <ATen/CPUGeneratorImpl.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
@@ -15,7 +17,9 @@
 #include "core/synth/geometry.h"
 #include "core/synth/mesh.h"
 #include "core/synth/referring.h"
+#include "models/grounding/free_grounding.h"
 #include "models/grounding/text_tokenizer.h"
+#include "slam/semantics/feature_lifting.h"
 
 namespace higs {
 namespace {
@@ -55,7 +59,85 @@ std::map<int, torch::Tensor> object_surface_points(const synth::IndoorScene& sce
   return out;
 }
 
+// The room's map, read from cache_dir when it was made for the same
+// world, mapping and networks, else mapped (and cached), and its fine level
+// as the network's input (GroundingRoomInput "map").
+void mapped_room_scene(GroundingRoom& room, const SynthDataset& ds, const SynthDatasetConfig& world,
+                       const SdfMapRunConfig& mapping, const RoomMappers& mappers, const std::string& cache_dir,
+                       const std::string& where) {
+  const std::string key = room_cache_key(world, mapping, mappers);
+  const std::string path = cache_dir.empty() ? "" : cache_dir + "/room_" + std::to_string(room.seed) + ".higs";
+  SdfMap map;
+  bool cached = false;
+  if (!path.empty() && std::filesystem::exists(path)) {
+    try {
+      map = load_sdf_map(path, mappers.decoder);
+      cached = map.info.value("grounding_cache_key", std::string()) == key && map.has_vl();
+    } catch (const Error&) {
+      cached = false;  // damaged or foreign: map again
+    }
+  }
+  if (!cached) {
+    const auto t0 = Clock::now();
+    SdfMapRunConfig c = mapping;
+    c.mapping.vl.semantics = "on";
+    SdfMapRunResult r =
+        run_sdf_mapping(ds, mappers.decoder, c, mappers.encoders, mappers.vl_decoder, mappers.vl_encoders, false);
+    map = std::move(r.map);
+    map.info["grounding_cache_key"] = key;
+    map.info["seed"] = room.seed;
+    if (!path.empty()) save_sdf_map(path, map);
+    room.mapping_s = seconds_since(t0);
+  }
+  room.scene = grounding_scene_from_map(map, where);
+  room.map_bytes = map.grid_bytes() + map.vl_grid_bytes();
+  room.map = std::move(map);
+}
+
+// The raw lifted cloud of a room (GroundingRoomInput "cloud").
+GroundingScene lifted_cloud_scene(const SynthDataset& ds, const FeatureLiftingConfig& mapping_lifting,
+                                  const GroundingRoomInput& input, uint64_t seed, const std::string& where) {
+  FeatureLiftingConfig lifting = mapping_lifting;
+  lifting.points_per_mask = input.cloud_points_per_mask;
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
+  std::vector<torch::Tensor> points, features;
+  for (int64_t i = 0; i < ds.size(); ++i) {
+    const Frame f = ds.frame(i);
+    const LiftedFeatures l = lift_frame_features(f, f.T_world_sensor, lifting, gen);
+    if (l.points.size(0) == 0) continue;
+    auto [p, q] = voxel_downsample_features(l.points, l.features.index_select(0, l.feature_row), input.cloud_voxel_m);
+    points.push_back(p);
+    features.push_back(q);
+  }
+  if (points.empty()) throw Error(where + ": no frame lifted a feature point");
+  return grounding_scene_from_cloud(torch::cat(points), torch::cat(features), input.cloud_voxel_m);
+}
+
 }  // namespace
+
+GroundingRoomInput GroundingRoomInput::from_json(const Json& j, const std::string& path) {
+  GroundingRoomInput c;
+  ConfigReader r(j, path);
+  r.get("kind", c.kind);
+  r.get("cloud_voxel_m", c.cloud_voxel_m);
+  r.get("cloud_points_per_mask", c.cloud_points_per_mask);
+  r.finish();
+  c.validate(path);
+  return c;
+}
+
+Json GroundingRoomInput::to_json() const {
+  return {{"kind", kind}, {"cloud_voxel_m", cloud_voxel_m}, {"cloud_points_per_mask", cloud_points_per_mask}};
+}
+
+void GroundingRoomInput::validate(const std::string& path) const {
+  config_require(kind == "map" || kind == "cloud", config_key_path(path, "kind"), "must be \"map\" or \"cloud\"",
+                 kind);
+  config_require(std::isfinite(cloud_voxel_m) && cloud_voxel_m > 0, config_key_path(path, "cloud_voxel_m"),
+                 "must be > 0", cloud_voxel_m);
+  config_require(cloud_points_per_mask > 0, config_key_path(path, "cloud_points_per_mask"), "must be > 0",
+                 cloud_points_per_mask);
+}
 
 std::string default_grounding_cache_dir() {
   if (const char* c = std::getenv("HIGS_CACHE_DIR"); c && *c) return std::string(c) + "/grounding_rooms";
@@ -87,9 +169,14 @@ void decode_grounding_rooms(std::vector<GroundingRoom>& rooms, VlDecoder vl_deco
 std::vector<GroundingRoom> prepare_grounding_rooms(const TrainingRoomsConfig& rooms,
                                                    const std::vector<uint64_t>& seeds,
                                                    const SdfMapRunConfig& mapping, const RoomMappers& mappers,
-                                                   const std::string& cache_dir, int64_t object_points) {
-  if (!mappers.decoder || !mappers.vl_decoder) throw Error("grounding rooms: an SDF and a VL decoder are needed");
-  if (!cache_dir.empty()) std::filesystem::create_directories(cache_dir);
+                                                   const std::string& cache_dir, int64_t object_points,
+                                                   const GroundingRoomInput& input) {
+  input.validate("grounding rooms: input");
+  const bool cloud = input.kind == "cloud";
+  if (!cloud && (!mappers.decoder || !mappers.vl_decoder)) {
+    throw Error("grounding rooms: an SDF and a VL decoder are needed");
+  }
+  if (!cloud && !cache_dir.empty()) std::filesystem::create_directories(cache_dir);
   std::vector<GroundingRoom> out;
   Progress progress("grounding rooms", int64_t(seeds.size()));
   for (uint64_t seed : seeds) {
@@ -106,33 +193,15 @@ std::vector<GroundingRoom> prepare_grounding_rooms(const TrainingRoomsConfig& ro
     GroundingRoom room;
     room.seed = seed;
     room.split = synth::split_for_seed(seed, world.referring);
-    const std::string key = room_cache_key(world, mapping, mappers);
-    const std::string path = cache_dir.empty() ? "" : cache_dir + "/room_" + std::to_string(seed) + ".higs";
-    SdfMap map;
-    bool cached = false;
-    if (!path.empty() && std::filesystem::exists(path)) {
-      try {
-        map = load_sdf_map(path, mappers.decoder);
-        cached = map.info.value("grounding_cache_key", std::string()) == key && map.has_vl();
-      } catch (const Error&) {
-        cached = false;  // damaged or foreign: map again
-      }
-    }
-    if (!cached) {
+    if (cloud) {
       const auto t0 = Clock::now();
-      SdfMapRunConfig c = mapping;
-      c.mapping.vl.semantics = "on";
-      SdfMapRunResult r =
-          run_sdf_mapping(ds, mappers.decoder, c, mappers.encoders, mappers.vl_decoder, mappers.vl_encoders, false);
-      map = std::move(r.map);
-      map.info["grounding_cache_key"] = key;
-      map.info["seed"] = seed;
-      if (!path.empty()) save_sdf_map(path, map);
+      room.scene = lifted_cloud_scene(ds, mapping.mapping.vl.lifting, input, seed, where);
+      room.map_bytes = room.scene.size() * int64_t(3 + room.scene.vl.size(1)) * 4;
+      room.scene.vl = room.scene.vl.to(torch::kHalf);  // subsample_scene returns float32
       room.mapping_s = seconds_since(t0);
+    } else {
+      mapped_room_scene(room, ds, world, mapping, mappers, cache_dir, where);
     }
-    room.scene = grounding_scene_from_map(map, where);
-    room.map_bytes = map.grid_bytes() + map.vl_grid_bytes();
-    room.map = std::move(map);
     for (const auto& o : ds.ground_truth()->objects) room.objects[o.instance_id] = o;
     for (const auto& [id, pts] : object_surface_points(ds.scene(), object_points, seed + 7)) {
       room.vertex_masks[id] = vertex_mask_of_points(room.scene, pts);

@@ -7,6 +7,10 @@
 // masks (a vertex is 1 when a point of the object's ground-truth surface,
 // sampled from the scene mesh, lies in its cell).
 //
+// The input can instead be the room's raw lifted cloud (GroundingRoomInput
+// "cloud": Table 2's "raw point cloud" row): every frame's lifted VL points,
+// voxelised at the fine voxel size with mean features; no map, no SDF.
+//
 // Cache: DIR/room_<seed>.higs holds the map and, in its info record, the
 // key it was made for: an FNV-1a hash of the room's world settings, the
 // mapping config and the content hashes of the decoders and encoders. A file
@@ -45,8 +49,26 @@ struct GroundingRoom {
   std::map<int, torch::Tensor> vertex_masks;  // [G] float32 per object id
   std::vector<synth::Utterance> utterances;
   std::vector<synth::ReferringQuery> queries;  // parsed, one per utterance
-  int64_t map_bytes = 0;                       // SDF + VL grids (features and index tensors)
+  int64_t map_bytes = 0;                       // SDF + VL grids (features and index tensors); a cloud's points + features
   double mapping_s = 0;                        // 0 when read from the cache
+};
+
+// What a room's network input is made of.
+struct GroundingRoomInput {
+  // "map": the fine level of the room's map (SDF + VL, mapped once, cached);
+  // "cloud": the raw lifted cloud. Each frame's feature lifting (the
+  // mapping's lifting settings with cloud_points_per_mask points per mask) is
+  // voxel-downsampled at cloud_voxel_m with mean features, then the frames'
+  // voxels are pooled again on the same lattice (a mean of per-frame means:
+  // one frame's full cloud at most is in memory), Locate-3D's preparation of
+  // a featurised cloud. The room is not mapped; it has no SDF features.
+  std::string kind = "map";
+  double cloud_voxel_m = 0.1;           // the fine VL level's voxel
+  int64_t cloud_points_per_mask = 1500; // dense at 5 cm for the synthetic masks
+
+  static GroundingRoomInput from_json(const Json& j, const std::string& path);
+  Json to_json() const;
+  void validate(const std::string& path) const;  // throws higs::Error
 };
 
 // The default cache folder: $HIGS_CACHE_DIR/grounding_rooms, else
@@ -54,14 +76,18 @@ struct GroundingRoom {
 std::string default_grounding_cache_dir();
 
 // Maps (or reads from cache_dir, "" = no cache) the rooms of `seeds` with
-// the world settings of `rooms`, features and utterances on. Progress bar
+// the world settings of `rooms`, features and utterances on; with a "cloud"
+// input lifts their frames instead (no cache: lifting costs about as much as
+// reading a map; room.map stays empty, map_bytes = the cloud's bytes as
+// float32 points + features, scene.vl stored as float16). Progress bar
 // "grounding rooms". Rooms without any referring expression are skipped
 // (with a warning). Throws higs::Error naming the seed of a room without a
 // VL grid, and when no room is left.
 std::vector<GroundingRoom> prepare_grounding_rooms(const TrainingRoomsConfig& rooms,
                                                    const std::vector<uint64_t>& seeds,
                                                    const SdfMapRunConfig& mapping, const RoomMappers& mappers,
-                                                   const std::string& cache_dir, int64_t object_points);
+                                                   const std::string& cache_dir, int64_t object_points,
+                                                   const GroundingRoomInput& input = GroundingRoomInput());
 
 // Replaces every room's f_i by the VL decoder's unit output, stored as
 // float16 (decode_scene_features; ~77 MB per room of 50k vertices instead of

@@ -209,7 +209,7 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
   }
   std::vector<GroundingRoom> rooms;
   if (!engine.primary()) engine.barrier();
-  rooms = prepare_grounding_rooms(c, seeds, c.mapping, mappers, cache_dir, c.object_points);
+  rooms = prepare_grounding_rooms(c, seeds, c.mapping, mappers, cache_dir, c.object_points, c.input);
   if (engine.primary()) engine.barrier();
   res.data_time_s = seconds_since(t0);
   std::vector<size_t> train, val;
@@ -231,7 +231,8 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
     nc.vocabulary = TextVocabulary::from_texts(texts, compounds);
   }
   for (size_t r : train) res.utterances += int(rooms[r].utterances.size());
-  if (nc.vl_input == "decoded") decode_grounding_rooms(rooms, mappers.vl_decoder);
+  // A cloud's features are the lifted ones already (the word vectors' space).
+  if (nc.vl_input == "decoded" && c.input.kind == "map") decode_grounding_rooms(rooms, mappers.vl_decoder);
   torch::manual_seed(c.seed);
   GroundingNet net(nc, synthetic_word_vectors(nc.vocabulary, synth::SemanticTable(c.synth.semantics)));
   net->train();

@@ -34,6 +34,10 @@ struct GroundingTrainingConfig : TrainingRoomsConfig {
   GroundingNetConfig net = GroundingNetConfig::cpu();  // vocabulary: built from the training utterances
   GroundingLossConfig loss;
   SdfMapRunConfig mapping;  // how each room is mapped (once; cached)
+  // The rooms' input: their maps, or ("cloud") their raw lifted clouds,
+  // which have no SDF features (net.use_sdf must be false) and carry the
+  // lifted features themselves (no VL decoding; net.vl_dim = their width).
+  GroundingRoomInput input;
   int epochs = 15;
   double learning_rate = 1e-3;
   int utterances_per_item = 8;

@@ -19,6 +19,7 @@ GroundingTrainingConfig GroundingTrainingConfig::from_json(const Json& j, const 
   r.section("net", c.net);
   r.section("loss", c.loss);
   r.section("mapping", c.mapping);
+  r.section("input", c.input);
   r.get("epochs", c.epochs);
   r.get("learning_rate", c.learning_rate);
   r.get("utterances_per_item", c.utterances_per_item);
@@ -38,6 +39,7 @@ Json GroundingTrainingConfig::to_json() const {
   Json j = {{"net", net.to_json()},
             {"loss", loss.to_json()},
             {"mapping", mapping.to_json()},
+            {"input", input.to_json()},
             {"epochs", epochs},
             {"learning_rate", learning_rate},
             {"utterances_per_item", utterances_per_item},
@@ -57,6 +59,9 @@ void GroundingTrainingConfig::validate(const std::string& path) const {
   net.validate(config_key_path(path, "net"));
   loss.validate(config_key_path(path, "loss"));
   mapping.validate(config_key_path(path, "mapping"));
+  input.validate(config_key_path(path, "input"));
+  config_require(input.kind != "cloud" || !net.use_sdf, config_key_path(path, "net.use_sdf"),
+                 "must be false with input.kind \"cloud\": a raw cloud has no SDF features", net.use_sdf);
   config_require(epochs >= 0, config_key_path(path, "epochs"), "must be >= 0", epochs);
   config_require(std::isfinite(learning_rate) && learning_rate > 0, config_key_path(path, "learning_rate"),
                  "must be > 0", learning_rate);

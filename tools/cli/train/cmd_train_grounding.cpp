@@ -23,8 +23,9 @@ namespace higs::cli {
 namespace {
 
 struct TrainGroundingOptions {
-  std::string out;  // "" = weights/grounding.pt (weights/grounding_no_sdf.pt with --no-sdf)
+  std::string out;  // "" = weights/grounding.pt (grounding_no_sdf.pt with --no-sdf, grounding_cloud.pt with --input cloud)
   std::string cache_dir;
+  std::string input;  // "" = config train_grounding.input.kind
   bool no_sdf = false;
   int epochs = -1;
   bool resume = false;
@@ -38,9 +39,13 @@ void run_train_grounding(const AppState& state, TrainGroundingOptions o) {
     config.epochs = o.epochs;
     config.swa_epochs = std::min(config.swa_epochs, config.epochs);
   }
-  if (o.no_sdf) config.net.use_sdf = false;
+  if (!o.input.empty()) config.input.kind = o.input;
+  if (o.no_sdf || config.input.kind == "cloud") config.net.use_sdf = false;
   config.validate("train_grounding");
-  if (o.out.empty()) o.out = config.net.use_sdf ? "weights/grounding.pt" : "weights/grounding_no_sdf.pt";
+  const std::string name = config.input.kind == "cloud" ? "grounding_cloud"
+                           : config.net.use_sdf         ? "grounding"
+                                                        : "grounding_no_sdf";
+  if (o.out.empty()) o.out = "weights/" + name + ".pt";
   if (o.cache_dir.empty()) o.cache_dir = default_grounding_cache_dir();
   const DistributedContext engine = DistributedContext::from_environment(std::chrono::seconds(3600));
   if (engine.primary()) require_writable_file("--out", o.out);  // before hours of training, not after
@@ -60,10 +65,13 @@ void run_train_grounding(const AppState& state, TrainGroundingOptions o) {
   for (const auto& e : r.history) history.push_back(e.to_json());
   GroundingTrainingConfig recorded = config;
   recorded.net = net->config();  // with the vocabulary the run built
-  Json sidecar = sidecar_header(config.net.use_sdf ? "grounding" : "grounding_no_sdf", o.out);
+  Json sidecar = sidecar_header(name, o.out);
   sidecar.update({
-      {"data", training_rooms_record(config, "synthetic rooms mapped by run_sdf_mapping (SDF + VL), "
-                                             "referring expressions of core/synth/referring.h")},
+      {"data", training_rooms_record(config, config.input.kind == "cloud"
+                                                 ? "raw lifted clouds of synthetic rooms voxelised at the fine voxel, "
+                                                   "referring expressions of core/synth/referring.h"
+                                                 : "synthetic rooms mapped by run_sdf_mapping (SDF + VL), "
+                                                   "referring expressions of core/synth/referring.h")},
       {"config", recorded.to_json()},
       {"world_size", engine.world_size()},
       {"rooms", {{"train", r.train_rooms}, {"val", r.val_rooms}, {"train_utterances", r.utterances}}},
@@ -92,6 +100,10 @@ void add_train_grounding_command(CLI::App& app, AppState& state) {
                   "Folder of the rooms' cached maps (default: $HIGS_CACHE_DIR/grounding_rooms, else "
                   "~/.cache/higs/grounding_rooms)");
   cmd->add_flag("--no-sdf", o->no_sdf, "The ablation: no SDF features in the encoder or the decoder");
+  cmd->add_option("--input", o->input,
+                  "Network input: map (the rooms' fine VL level, default) or cloud (their raw lifted clouds voxelised "
+                  "at the fine voxel, Table 2's raw-point-cloud row; implies --no-sdf)")
+      ->check(CLI::IsMember({"map", "cloud"}));
   cmd->add_option("--epochs", o->epochs, "Epochs (default: config train_grounding.epochs)")->check(kNonNegative);
   cmd->add_flag("--resume", o->resume, "Continue from the checkpoint OUT.ckpt");
   cmd->callback([&state, o] { state.action = [&state, o] { run_train_grounding(state, *o); }; });
