@@ -23,6 +23,7 @@
 #include "bench_util.h"
 #include "cli/common/weights.h"
 #include "core/base/clock.h"
+#include "core/base/error.h"
 #include "core/base/unit_rows.h"
 #include "core/synth/referring.h"
 #include "core/synth/semantics.h"
@@ -119,17 +120,26 @@ int main(int argc, char** argv) {
       rows.push_back({name, evaluate_grounding(net, rooms, 16, mappers.vl_decoder), mb});
     }
     rows.push_back({"similarity (free)", similarity_grounding(rooms, mappers.vl_decoder), (vl_mb + points_mb) / nr});
-    {
+    std::string cloud_path = model_cloud;
+    if (cloud_path.empty()) {
+      try {
+        cloud_path = cli::default_weights_path("grounding_cloud.pt");
+      } catch (const Error&) {
+        cloud_path.clear();  // not trained yet: the row is left out
+      }
+    }
+    if (!cloud_path.empty()) {
       GroundingRoomInput cloud = tc.input;
       cloud.kind = "cloud";
       const std::vector<GroundingRoom> cloud_rooms =
           prepare_grounding_rooms(tc, seeds, tc.mapping, mappers, "", tc.object_points, cloud);
       double cloud_mb = 0;
       for (const auto& r : cloud_rooms) cloud_mb += double(r.map_bytes) / 1e6;
-      GroundingNet net =
-          load_grounding_net(model_cloud.empty() ? cli::default_weights_path("grounding_cloud.pt") : model_cloud);
+      GroundingNet net = load_grounding_net(cloud_path);
       rows.push_back({"network, raw cloud", evaluate_grounding(net, cloud_rooms, 16, mappers.vl_decoder),
                       cloud_mb / double(cloud_rooms.size())});
+    } else {
+      std::printf("no weights/grounding_cloud.pt: the raw-cloud row is left out (higs_train grounding --input cloud)\n");
     }
     std::printf("\n%zu test rooms, %d utterances\n", rooms.size(), utterances);
     std::printf("%-20s %8s %8s %9s %10s %10s\n", "method", "Acc@25", "Acc@50", "mean IoU", "MB/room", "ms/query");

@@ -23,6 +23,7 @@ GroundingNetConfig GroundingNetConfig::paper() {
   c.vl_dim = 128;
   c.query_selection = false;
   c.similarity_channels = 0;
+  c.relation_comparison = false;
   return c;
 }
 
@@ -45,6 +46,7 @@ GroundingNetConfig GroundingNetConfig::from_json(const Json& j, const std::strin
   r.get("queries", c.queries);
   r.get("query_selection", c.query_selection);
   r.get("similarity_channels", c.similarity_channels);
+  r.get("relation_comparison", c.relation_comparison);
   r.get("decoder_width", c.decoder_width);
   r.get("decoder_layers", c.decoder_layers);
   r.get("decoder_heads", c.decoder_heads);
@@ -74,6 +76,7 @@ Json GroundingNetConfig::to_json() const {
           {"queries", queries},
           {"query_selection", query_selection},
           {"similarity_channels", similarity_channels},
+          {"relation_comparison", relation_comparison},
           {"decoder_width", decoder_width},
           {"decoder_layers", decoder_layers},
           {"decoder_heads", decoder_heads},

@@ -63,6 +63,15 @@ struct GroundingNetConfig {
   // matching from a few thousand utterances. Needs f_i in the word vectors'
   // space (vl_input "decoded" or a raw lifted cloud: vl_dim == word_dim).
   int similarity_channels = 4;
+  // With similarity channels and query selection: each selected query also
+  // learns where it stands among the other candidates (its distances to the
+  // channels' things against the softmin / mean / softmax over the
+  // candidates that look like the target). "Closest" and "farthest" compare
+  // candidates; a per-query head alone has to discover the comparison
+  // through self-attention, and did not in 15 epochs: the chosen proposal
+  // was on the target in 37 % of the test utterances while the best of the
+  // 16 proposals reached IoU 0.25 in 74 %.
+  bool relation_comparison = true;
   int decoder_width = 64;
   int decoder_layers = 3;
   int decoder_heads = 4;

@@ -4,6 +4,7 @@
 
 #include "core/base/unit_rows.h"
 #include "models/grounding/box_ops.h"
+#include "models/grounding/candidate_comparison.h"
 
 namespace higs {
 namespace {
@@ -143,7 +144,9 @@ GroundingDecoderImpl::GroundingDecoderImpl(const GroundingNetConfig& config)
     }
     mask_sigma_ = register_parameter("mask_sigma", torch::full({1}, std::log(std::expm1(0.4))));
     if (similarity_channels_ > 0) {
-      relation_mlp_ = register_module("relation_mlp", decoder_mlp(4 * similarity_channels_, w, w));
+      relation_comparison_ = config.relation_comparison;
+      const int64_t in = 4 * similarity_channels_ + (relation_comparison_ ? comparison_width(similarity_channels_) : 0);
+      relation_mlp_ = register_module("relation_mlp", decoder_mlp(in, w, w));
     }
   }
   align_query_ = register_module("align_query", torch::nn::Linear(w, config.align_dim));
@@ -227,13 +230,20 @@ torch::Tensor GroundingDecoderImpl::similarity_channels(const torch::Tensor& ver
 
 torch::Tensor GroundingDecoderImpl::relation_features(const torch::Tensor& similarity, const torch::Tensor& coords_norm,
                                                       const torch::Tensor& reference,
-                                                      const torch::Tensor& reference_d2) {
+                                                      const torch::Tensor& reference_d2, const torch::Tensor& picked) {
   const int64_t b = similarity.size(0), k = similarity.size(2), m = reference.size(1);
   const torch::Tensor w = torch::softmax(similarity, 1);                                   // [B,G,K]
   const torch::Tensor centre = torch::einsum("bgk,gc->bkc", {w, coords_norm});              // [B,K,3]
   const torch::Tensor offset = centre.unsqueeze(1) - reference.unsqueeze(2);                // [B,M,K,3]
   const torch::Tensor distance = torch::einsum("bmg,bgk->bmk", {(reference_d2 + 1e-12).sqrt(), w});  // [B,M,K]
-  const torch::Tensor f = torch::cat({offset.reshape({b, m, 3 * k}), distance}, 2);       // [B,M,4K]
+  torch::Tensor f = torch::cat({offset.reshape({b, m, 3 * k}), distance}, 2);             // [B,M,4K]
+  if (relation_comparison_) {
+    // How much each candidate looks like the target: channel 0 at its vertex.
+    const int64_t kp = picked.size(0);
+    torch::Tensor look = torch::full({b, m}, -1e4, similarity.options());
+    look.slice(1, 0, kp).copy_(similarity.select(2, 0).gather(1, picked.t()));
+    f = torch::cat({f, candidate_comparison(look, offset, distance)}, 2);
+  }
   return relation_mlp_->forward(f).transpose(0, 1);                                         // [M,B,W]
 }
 
@@ -303,7 +313,7 @@ std::vector<GroundingPrediction> GroundingDecoderImpl::forward(const torch::Tens
     reference_valid.slice(0, 0, k).fill_(1.0);
     reference_d2 = (reference.unsqueeze(2) - coords_norm.unsqueeze(0).unsqueeze(0)).pow(2).sum(-1);  // [B,M,G]
     if (relation_mlp_) {
-      q = q + relation_features(similarity, coords_norm, reference, reference_d2) *
+      q = q + relation_features(similarity, coords_norm, reference, reference_d2, picked) *
                   reference_valid.view({-1, 1, 1});
     }
   }

@@ -105,8 +105,10 @@ class GroundingDecoderImpl : public torch::nn::Module {
   // weighted mean distance, i.e. where the things named by channel k lie
   // relative to this candidate (closest / farthest, on / under, left /
   // right, between are functions of these).
+  // With relation_comparison, also candidate_comparison's features.
   torch::Tensor relation_features(const torch::Tensor& similarity, const torch::Tensor& coords_norm,
-                                  const torch::Tensor& reference, const torch::Tensor& reference_d2);
+                                  const torch::Tensor& reference, const torch::Tensor& reference_d2,
+                                  const torch::Tensor& picked);
 
   // Queries [M,B,W] and their positions [M,B or 1,W]; with query_selection
   // from the best vertices of `selection` [B,G] at least `spacing` apart in
@@ -141,7 +143,8 @@ class GroundingDecoderImpl : public torch::nn::Module {
   // that a selected query's mask logits get around its vertex (softplus of
   // the parameter; starts at 0.4 m, object-sized).
   torch::Tensor mask_sigma_;
-  torch::nn::Sequential relation_mlp_{nullptr};  // 4K -> W -> W
+  torch::nn::Sequential relation_mlp_{nullptr};  // 4K (+ comparison_width(K)) -> W -> W
+  bool relation_comparison_ = false;
   double min_query_spacing_m_ = 0.3;  // selected vertices at least this far apart
   torch::nn::MultiheadAttention points_to_text_{nullptr};  // query_selection only
   torch::nn::LayerNorm norm_text_fusion_{nullptr};

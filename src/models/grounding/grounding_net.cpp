@@ -161,6 +161,7 @@ GroundingNet load_grounding_net(const std::string& path, torch::Device device) {
                        if (!j.contains("vl_input")) j["vl_input"] = "latent";
                        if (!j.contains("query_selection")) j["query_selection"] = false;
                        if (!j.contains("similarity_channels")) j["similarity_channels"] = 0;
+                       if (!j.contains("relation_comparison")) j["relation_comparison"] = false;
                      }
                      const GroundingNetConfig c = GroundingNetConfig::from_json(j, path + ": config");
                      net = GroundingNet(c, torch::zeros({c.vocabulary.size(), c.word_dim}));

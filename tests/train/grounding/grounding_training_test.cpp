@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "core/base/error.h"
 #include "core/data/synth_dataset.h"
 #include "core/synth/referring.h"
 #include "core/synth/semantics.h"
@@ -39,6 +40,50 @@ TEST(GroundingRooms, TargetWordsOfTheGeneratorsUtterancesMatchTheTextRule) {
     }
   }
   EXPECT_GT(checked, 20);
+}
+
+// Table 2's raw-cloud input: no map, one row per occupied voxel with its
+// mean point inside the voxel and a unit lifted feature, the targets' masks
+// on those voxels, and no SDF (a network that reads SDF is refused).
+TEST(GroundingRooms, CloudInputIsTheLiftedCloudVoxelisedWithoutAMap) {
+  GroundingTrainingConfig c;
+  c.train_seeds = {3002};
+  c.frames_per_scene = 4;
+  c.width = 160;
+  c.height = 120;
+  GroundingRoomInput input;
+  input.kind = "cloud";
+  const std::vector<GroundingRoom> rooms =
+      prepare_grounding_rooms(c, c.seeds(), c.mapping, RoomMappers(), "", 20000, input);
+  ASSERT_EQ(rooms.size(), 1u);
+  const GroundingRoom& room = rooms[0];
+  const GroundingScene& s = room.scene;
+  EXPECT_TRUE(room.map.submaps.empty());
+  EXPECT_FALSE(s.sdf.defined());
+  ASSERT_GT(s.size(), 100);
+  EXPECT_EQ(s.vl.size(1), 768);
+  EXPECT_EQ(room.map_bytes, s.size() * (3 + 768) * 4);
+  const torch::Tensor norms = s.vl.to(torch::kFloat32).norm(2, 1);
+  EXPECT_LT((norms - 1).abs().max().item<float>(), 2e-3f);  // float16 storage
+  // Each row's mean point lies in its own voxel; voxels are unique.
+  const torch::Tensor lo = s.ijk.to(torch::kFloat32) * float(input.cloud_voxel_m);
+  EXPECT_TRUE(s.coords.ge(lo - 1e-4f).all().item<bool>());
+  EXPECT_TRUE(s.coords.le(lo + float(input.cloud_voxel_m) + 1e-4f).all().item<bool>());
+  EXPECT_EQ(std::get<0>(torch::unique_dim(s.ijk, 0)).size(0), s.size());
+  EXPECT_LE(s.centroid_offset.abs().max().item<float>(), 0.5f + 1e-4f);
+  // Every utterance's target has voxels.
+  for (const auto& u : room.utterances) EXPECT_GT(room.vertex_masks.at(u.target_id).sum().item<float>(), 0) << u.text;
+  // A network on it reads no SDF features.
+  GroundingTrainingConfig with_sdf = c;
+  with_sdf.input = input;
+  try {
+    with_sdf.validate("train_grounding");
+    ADD_FAILURE() << "a cloud input with use_sdf was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("net.use_sdf"), std::string::npos) << e.what();
+  }
+  with_sdf.net.use_sdf = false;
+  EXPECT_NO_THROW(with_sdf.validate("train_grounding"));
 }
 
 // A room without mapping: a lattice of random features, two objects.
