@@ -24,8 +24,8 @@ TEST(CandidateComparison, MatchesTheReferenceAndMarksTheNearestAndFarthestCandid
   const double tau = kCandidateTemperature;
   for (int64_t bi = 0; bi < b; ++bi) {
     // Per-candidate quantities, one by one.
-    std::vector<std::vector<double>> q(size_t(m));
-    std::vector<double> w(size_t(m));
+    std::vector<std::vector<double>> q(static_cast<size_t>(m));
+    std::vector<double> w(static_cast<size_t>(m));
     double wsum = 0, best = -1e300;
     for (int64_t i = 0; i < m; ++i) best = std::max(best, look[bi][i].item<double>());
     for (int64_t i = 0; i < m; ++i) {
