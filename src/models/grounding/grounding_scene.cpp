@@ -74,9 +74,32 @@ GroundingScene grounding_scene_from_map(const SdfMap& map, const std::string& wh
     g.sdf = s.field->grid()->query(local).contiguous();
   }
   g.coords = gs_transform(s.field->T_world_submap(), local).contiguous();
+  SdfField field = s.field;
+  g.surface = project_to_surface(field, g.coords, g.voxel_m);
   g.centroid_offset = torch::zeros({ijk.size(0), 3});
   g.neighbours = hash_neighbours(ijk, 1);
   return g;
+}
+
+torch::Tensor project_to_surface(SdfField& field, const torch::Tensor& points, double max_step_m) {
+  check_tensor(points, "project_to_surface: points", {-1, 3}, torch::kFloat32);
+  constexpr int64_t kChunk = 16384;
+  std::vector<torch::Tensor> out;
+  for (int64_t start = 0; start < points.size(0); start += kChunk) {
+    const torch::Tensor x0 = points.slice(0, start, std::min(points.size(0), start + kChunk));
+    torch::Tensor x = x0;
+    for (int step = 0; step < 2; ++step) {
+      auto [sdf, grad] = field->sdf_and_gradient(x);
+      const torch::Tensor g2 = grad.pow(2).sum(1, true);
+      torch::Tensor delta = torch::where(g2 > 1e-8, sdf.unsqueeze(1) * grad / g2.clamp_min(1e-8), torch::zeros_like(grad));
+      const torch::Tensor norm = delta.norm(2, 1, true);
+      delta = delta * (float(max_step_m) / norm.clamp_min(float(max_step_m))).clamp_max(1.0f);
+      x = (x - delta).detach();
+    }
+    const torch::Tensor off = field->sdf_no_grad(x).abs().gt(0.5 * max_step_m).unsqueeze(1);
+    out.push_back(torch::where(off, x0, x));
+  }
+  return out.empty() ? points.clone() : torch::cat(out).contiguous();
 }
 
 GroundingScene grounding_scene_from_cloud(const torch::Tensor& points, const torch::Tensor& features, double voxel_m) {
@@ -138,6 +161,7 @@ GroundingScene subsample_scene(const GroundingScene& scene, int64_t max_vertices
   if (scene.sdf.defined()) s.sdf = scene.sdf.index_select(0, rows);
   s.coords = scene.coords.index_select(0, rows);
   s.centroid_offset = scene.centroid_offset.index_select(0, rows);
+  if (scene.surface.defined()) s.surface = scene.surface.index_select(0, rows);
   s.ijk = scene.ijk.index_select(0, rows).contiguous();
   s.neighbours = hash_neighbours(s.ijk, 1);
   if (kept) *kept = rows;

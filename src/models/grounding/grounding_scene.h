@@ -23,6 +23,12 @@ struct GroundingScene {
   torch::Tensor centroid_offset;  // [G,3] float32: (c_i - v_i) / voxel (0 for map vertices)
   torch::Tensor ijk;              // [G,3] int64 lattice index v_i (unique rows)
   torch::Tensor neighbours;       // [G,27] int64 (hash_neighbours, radius 1)
+  // [G,3] float32 world: each map vertex moved onto the SDF's zero level
+  // set (project_to_surface); undefined for a raw cloud (its coords are
+  // means of surface points already). Not a network input: boxes from a
+  // proposal's mask read it (a lattice vertex lies up to half a voxel off
+  // the surface, much of a small object's box).
+  torch::Tensor surface;
   double voxel_m = 0.1;
   // Lattice frame: cell (i,j,k) holds the points x with
   // floor((T_lattice_world x - cell_origin) / voxel) = (i,j,k).
@@ -40,6 +46,12 @@ struct GroundingScene {
 // SDF grid's features at the same vertices. Throws higs::Error naming
 // `what` when the submap has no VL grid or its last level is empty.
 GroundingScene grounding_scene_from_map(const SdfMap& map, const std::string& what, size_t submap = 0);
+
+// Two Newton steps x <- x - s(x) grad s / |grad s|^2 of the field's SDF from
+// points [N,3] (world), each step clamped to max_step_m, in chunks of 16384;
+// a point whose gradient vanishes, or which is still more than half a step
+// off the surface after them (free or unobserved space), stays where it was.
+torch::Tensor project_to_surface(SdfField& field, const torch::Tensor& points, double max_step_m);
 
 // points [N,3] float32 world, features [N,D] float32 -> one row per occupied
 // cell of voxel_m (lattice anchored at the origin), mean position, unit mean

@@ -15,13 +15,17 @@ double ge_iou(const torch::Tensor& box6, const ObjectBox& gt) {
   return box_iou(Eigen::Vector3d(b[0], b[1], b[2]), Eigen::Vector3d(b[3], b[4], b[5]), gt.min, gt.max);
 }
 
-// xyzxyz of the vertices whose probability exceeds 0.5, each grown by half
-// a cell; the head's box when none does.
-torch::Tensor ge_mask_box(const GroundingAnswer& a, const GroundingScene& scene) {
+// xyzxyz of the vertices whose probability exceeds 0.5 (the head's box when
+// none does): a network with SDF features takes their surface projections
+// (GroundingScene::surface), a cloud its voxels' mean points; a map's
+// lattice vertices without SDF are grown by half a cell.
+torch::Tensor ge_mask_box(const GroundingAnswer& a, const GroundingScene& scene, bool use_sdf) {
   const torch::Tensor on = a.vertex_probability.gt(0.5).nonzero().squeeze(1);
   if (on.numel() == 0) return a.box;
-  const torch::Tensor c = scene.coords.index_select(0, on.to(scene.coords.device()));
-  const float h = float(0.5 * scene.voxel_m);
+  const bool surface = use_sdf && scene.surface.defined();
+  const torch::Tensor& points = surface ? scene.surface : scene.coords;
+  const torch::Tensor c = points.index_select(0, on.to(points.device()));
+  const float h = (surface || !scene.sdf.defined()) ? 0.0f : float(0.5 * scene.voxel_m);
   return torch::cat({std::get<0>(c.min(0)) - h, std::get<0>(c.max(0)) + h}).cpu();
 }
 
@@ -43,7 +47,7 @@ GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<Grou
   const bool was_training = net->is_training();
   net->eval();
   GroundingEvaluation out;
-  double total_s = 0;
+  double total_s = 0, diagnostics_s = 0;
   for (const GroundingRoom& room : rooms) {
     const auto t0 = Clock::now();
     torch::Tensor kept;
@@ -63,7 +67,8 @@ GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<Grou
         const double iou = ge_iou(a.box, gt);
         out.all.add(iou);
         out.by_relation[room.utterances[k].relation].add(iou);
-        out.mask_box.add(ge_iou(ge_mask_box(a, input), gt));
+        const auto d0 = Clock::now();  // the diagnostics are not part of the time per query
+        out.mask_box.add(ge_iou(ge_mask_box(a, input, net->config().use_sdf), gt));
         double best = 0;
         for (int64_t m = 0; m < last.boxes.size(1); ++m) best = std::max(best, ge_iou(last.boxes[b][m], gt));
         out.oracle.add(best);
@@ -72,11 +77,12 @@ GroundingEvaluation evaluate_grounding(GroundingNet& net, const std::vector<Grou
           const int64_t peak = kept[a.vertex_probability.argmax().item<int64_t>()].item<int64_t>();
           out.on_target += mask->second[peak].item<float>() > 0.5f;
         }
+        diagnostics_s += seconds_since(d0);
       }
     }
     total_s += seconds_since(t0);
   }
-  out.ms_per_query = out.all.n ? 1000.0 * total_s / out.all.n : 0.0;
+  out.ms_per_query = out.all.n ? 1000.0 * (total_s - diagnostics_s) / out.all.n : 0.0;
   if (was_training) net->train();
   return out;
 }

@@ -4,7 +4,8 @@
 // and per relation, and the time per query (scene encoding shared by a
 // room's queries is included, divided over them). Diagnostics beside the
 // protocol: the same top-1 proposal's box taken from its mask (the extent
-// of its vertices of probability > 0.5, each with its cell), the best of the
+// of its vertices of probability > 0.5: with SDF features moved onto the
+// surface, without grown by their cells), the best of the
 // M proposals (an upper bound for the choice among them), and how often the
 // top-1 proposal's most probable vertex lies on the target (right object,
 // whatever its box).

@@ -62,6 +62,9 @@ void GroundingTrainingConfig::validate(const std::string& path) const {
   input.validate(config_key_path(path, "input"));
   config_require(input.kind != "cloud" || !net.use_sdf, config_key_path(path, "net.use_sdf"),
                  "must be false with input.kind \"cloud\": a raw cloud has no SDF features", net.use_sdf);
+  config_require(input.kind != "cloud" || net.vl_input == "decoded", config_key_path(path, "net.vl_input"),
+                 "must be \"decoded\" with input.kind \"cloud\": the cloud carries the lifted features themselves",
+                 net.vl_input);
   config_require(epochs >= 0, config_key_path(path, "epochs"), "must be >= 0", epochs);
   config_require(std::isfinite(learning_rate) && learning_rate > 0, config_key_path(path, "learning_rate"),
                  "must be > 0", learning_rate);
