@@ -74,8 +74,6 @@ GroundingScene grounding_scene_from_map(const SdfMap& map, const std::string& wh
     g.sdf = s.field->grid()->query(local).contiguous();
   }
   g.coords = gs_transform(s.field->T_world_submap(), local).contiguous();
-  SdfField field = s.field;
-  g.surface = project_to_surface(field, g.coords, g.voxel_m);
   g.centroid_offset = torch::zeros({ijk.size(0), 3});
   g.neighbours = hash_neighbours(ijk, 1);
   return g;

@@ -24,7 +24,9 @@ struct GroundingScene {
   torch::Tensor ijk;              // [G,3] int64 lattice index v_i (unique rows)
   torch::Tensor neighbours;       // [G,27] int64 (hash_neighbours, radius 1)
   // [G,3] float32 world: each map vertex moved onto the SDF's zero level
-  // set (project_to_surface); undefined for a raw cloud (its coords are
+  // set (project_to_surface; set by the grounding rooms of training and
+  // evaluation, not by grounding_scene_from_map, which `ground` calls on
+  // every query); undefined for a raw cloud (its coords are
   // means of surface points already). Not a network input: boxes from a
   // proposal's mask read it (a lattice vertex lies up to half a voxel off
   // the surface, much of a small object's box).

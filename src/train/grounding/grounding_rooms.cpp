@@ -90,6 +90,8 @@ void mapped_room_scene(GroundingRoom& room, const SynthDataset& ds, const SynthD
     room.mapping_s = seconds_since(t0);
   }
   room.scene = grounding_scene_from_map(map, where);
+  SdfField field = map.submaps[0].field;
+  room.scene.surface = project_to_surface(field, room.scene.coords, room.scene.voxel_m);
   room.map_bytes = map.grid_bytes() + map.vl_grid_bytes();
   room.map = std::move(map);
 }
