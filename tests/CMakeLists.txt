@@ -48,11 +48,12 @@ higs_add_test_executable(test_models higs_models
     models/grounding/free_grounding_test.cpp models/grounding/box_ops_test.cpp
     models/grounding/candidate_comparison_test.cpp models/grounding/grounding_scene_test.cpp
     models/grounding/grounding_loss_test.cpp models/grounding/grounding_net_test.cpp
-    models/grounding/similarity_prior_test.cpp
+    models/grounding/similarity_prior_test.cpp models/grounding/relational_grounding_test.cpp
     models/export/torchscript_export_test.cpp
     models/fields/fused_sdf_field_test.cpp models/fields/vl_field_test.cpp
   PLAIN
-    models/grounding/hungarian_test.cpp models/grounding/text_tokenizer_test.cpp)
+    models/grounding/hungarian_test.cpp models/grounding/text_tokenizer_test.cpp
+    models/grounding/spatial_query_test.cpp)
 
 higs_add_test_executable(test_slam higs_slam
   SOURCES

@@ -11,9 +11,9 @@ higs_add_library(higs_models
     grounding/free_grounding.cpp grounding/box_ops.cpp grounding/grounding_loss.cpp
     grounding/grounding_config.cpp grounding/text_encoder.cpp grounding/grounding_encoder.cpp
     grounding/grounding_decoder.cpp grounding/candidate_comparison.cpp grounding/grounding_scene.cpp grounding/grounding_net.cpp
-    grounding/surface_queries.cpp grounding/similarity_prior.cpp
+    grounding/surface_queries.cpp grounding/similarity_prior.cpp grounding/relational_grounding.cpp
     baselines/isdf_mlp.cpp
     export/torchscript_export.cpp
   PLAIN
-    grounding/hungarian.cpp grounding/text_tokenizer.cpp)
+    grounding/hungarian.cpp grounding/text_tokenizer.cpp grounding/spatial_query.cpp)
 target_link_libraries(higs_models PUBLIC higs_core)

@@ -4,6 +4,7 @@
 // --model` answers a query on a cached map with the network.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <set>
 
@@ -111,9 +112,41 @@ TEST(GroundingCli, TrainsResumesAndGroundsWithTheNetwork) {
     }
   }
   EXPECT_TRUE(std::filesystem::exists(dir + "/f/ground.png"));
+  // The relational path: the chairs similarity finds for "the chair",
+  // ordered by their distance to the table's box.
+  r = test::run_command(test::bin("higs_infer") + " --quiet ground --method relational --map " + dir +
+                        "/cache/grounding_rooms/room_3002.higs --text \"the chair closest to the table\" --out " + dir +
+                        "/rel");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json rel = load_json_file(dir + "/rel/boxes.json");
+  EXPECT_EQ(rel["method"], "relational");
+  EXPECT_EQ(rel["relation"], "closest");
+  EXPECT_EQ(rel["target"], "the chair");
+  ASSERT_EQ(rel["anchors"].size(), 1u);
+  EXPECT_EQ(rel["anchors"][0]["text"], "the table");
+  ASSERT_TRUE(rel["relation_applied"].get<bool>());
+  ASSERT_GE(rel["boxes"].size(), 1u);
+  std::vector<double> anchor = rel["anchors"][0]["box"].get<std::vector<double>>();
+  double last_fit = 1e300;
+  for (const auto& b : rel["boxes"]) {
+    bool found = false;
+    for (const auto& s : sim["boxes"]) found = found || s["box"] == b["box"];
+    EXPECT_TRUE(found) << "relational box " << b["box"].dump() << " is not one of similarity's for 'the chair'";
+    const std::vector<double> v = b["box"].get<std::vector<double>>();
+    double d2 = 0;
+    for (int k = 0; k < 3; ++k) d2 += std::pow(0.5 * (v[k] + v[k + 3]) - 0.5 * (anchor[k] + anchor[k + 3]), 2);
+    EXPECT_NEAR(b["fit"].get<double>(), -std::sqrt(d2), 1e-4);
+    EXPECT_LE(b["fit"].get<double>(), last_fit);
+    last_fit = b["fit"].get<double>();
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir + "/rel/ground.png"));
+  r = test::run_command(test::bin("higs_infer") + " --quiet ground --method relational" + room.substr(0, room.find(" --text")) +
+                        " --text \"the chair next to\" --out " + dir + "/rel2");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("no anchor words after 'next to'"), std::string::npos) << r.output;
   r = test::run_command(test::bin("higs_infer") + " --quiet ground --method nearest" + room + " --out " + dir + "/n");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("network, similarity or fused"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("network, similarity, fused or relational"), std::string::npos) << r.output;
   // A query the model's vocabulary does not know is refused, naming it.
   r = test::run_command(test::bin("higs_infer") + " --quiet ground --map " + dir +
                         "/cache/grounding_rooms/room_3002.higs --model " + dir + "/full.pt --text \"zebra\" --out " +

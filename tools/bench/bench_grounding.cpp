@@ -1,6 +1,7 @@
 // The SDF-guided grounding network on held-out synthetic rooms (Table 2 of
 // the paper: "Ours w/ SDF features" vs "w/o SDF features"), with the
-// training-free similarity grounding on the same maps in the same run.
+// training-free similarity grounding on the same maps in the same run, and
+// the training-free relational grounding (ground --method relational).
 // Rooms: the seeds of 0..99 (never trained on) and of the training range
 // 3000..3119 whose referring split is "test" (training skips those;
 // --split val takes the validation rooms, which training scores), mapped
@@ -17,6 +18,7 @@
 // given (scene encoding shared by a room's queries included).
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -25,9 +27,11 @@
 #include "cli/common/weights.h"
 #include "core/base/clock.h"
 #include "core/base/error.h"
+#include "core/base/unit_rows.h"
 #include "core/synth/referring.h"
 #include "core/synth/semantics.h"
 #include "models/grounding/free_grounding.h"
+#include "models/grounding/relational_grounding.h"
 #include "models/grounding/similarity_prior.h"
 #include "models/grounding/surface_queries.h"
 #include "slam/semantics/vl_encoder_init.h"
@@ -35,13 +39,28 @@
 
 namespace {
 
+// A target the map saw: at least kSeenPoints surface points inside its box
+// grown by 5 cm. A target the trajectory never saw is lost to every method.
+constexpr int64_t kSeenPoints = 10;
+
+// Surface points inside a box grown by `margin` metres.
+int64_t points_in_box(const torch::Tensor& points, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                      double margin) {
+  const torch::Tensor l = torch::tensor({lo.x() - margin, lo.y() - margin, lo.z() - margin}, torch::kFloat32);
+  const torch::Tensor h = torch::tensor({hi.x() + margin, hi.y() + margin, hi.z() + margin}, torch::kFloat32);
+  return ((points >= l) & (points <= h)).all(1).sum().item<int64_t>();
+}
+
 // Training-free grounding as `ground --method similarity` runs it: the VL
 // field decoded at the map's surface (mesh vertices at 5 cm inside the VL
 // grid), the default grouping. points_mb: their bytes per room (3 float32).
 // The meshing is part of the time per query (divided over a room's queries).
 // boxes: every utterance's boxes (the similarity prior of the fused rows).
+// seen: whether the map saw each utterance's target (kSeenPoints), in the
+// order the evaluation records answers.
 higs::GroundingEvaluation similarity_grounding(const std::vector<higs::GroundingRoom>& rooms,
-                                               higs::VlDecoder decoder, double* points_mb, higs::PriorBoxes* boxes) {
+                                               higs::VlDecoder decoder, double* points_mb, higs::PriorBoxes* boxes,
+                                               std::vector<bool>* seen) {
   using namespace higs;
   torch::NoGradGuard no_grad;
   const synth::SemanticTable table;
@@ -50,6 +69,7 @@ higs::GroundingEvaluation similarity_grounding(const std::vector<higs::Grounding
   double total_s = 0;
   *points_mb = 0;
   boxes->clear();
+  seen->clear();
   for (const auto& room : rooms) {
     const auto t0 = Clock::now();
     boxes->emplace_back();
@@ -63,6 +83,66 @@ higs::GroundingEvaluation similarity_grounding(const std::vector<higs::Grounding
       const Eigen::Vector3d none = Eigen::Vector3d::Zero();  // no box: IoU 0 with everything
       record_answer(out, room, k, g.boxes.empty() ? none : g.boxes[0].min, g.boxes.empty() ? none : g.boxes[0].max);
       boxes->back().push_back(g.boxes);
+    }
+    total_s += seconds_since(t0);
+    for (const auto& u : room.utterances) {
+      const ObjectBox& target = room.objects.at(u.target_id);
+      seen->push_back(points_in_box(points, target.min, target.max, 0.05) >= kSeenPoints);
+    }
+  }
+  out.ms_per_query = out.all.n ? 1000.0 * total_s / out.all.n : 0.0;
+  return out;
+}
+
+// Relational grounding as `ground --method relational` runs it, on the same
+// surface points: target, relation and anchors grounded on their own, the
+// relation measured on the boxes. Where it loses: `candidates` tallies the
+// best IoU of any candidate box with the target (the relation can only pick
+// one that is there), `anchors` each anchor's box against its object.
+struct RelationalDiagnostics {
+  int applied = 0;  // utterances whose boxes the relation ordered
+  higs::GroundingTally candidates, anchors;
+  higs::Json to_json() const {
+    return {{"relations_applied", applied},
+            {"target_among_candidates", candidates.to_json()},
+            {"anchors_found", anchors.to_json()}};
+  }
+};
+
+
+higs::GroundingEvaluation relational_grounding(const std::vector<higs::GroundingRoom>& rooms, higs::VlDecoder decoder,
+                                               const higs::FreeGroundingConfig& grouping,
+                                               const higs::RelationalGroundingConfig& config,
+                                               RelationalDiagnostics* diag) {
+  using namespace higs;
+  torch::NoGradGuard no_grad;
+  const synth::SemanticTable table;
+  const TextEmbedder embed = [&](const std::string& phrase) { return table.text_embedding(phrase); };
+  GroundingEvaluation out;
+  double total_s = 0;
+  *diag = {};
+  for (const auto& room : rooms) {
+    const auto t0 = Clock::now();
+    VlField vl(room.map.submaps[0].vl, decoder);
+    vl->eval();
+    const torch::Tensor points = vl_surface_points(room.map, vl, 0.05, "room " + std::to_string(room.seed));
+    torch::Tensor f = vl->features_no_grad(points);
+    f = unit_rows(f);
+    for (size_t k = 0; k < room.utterances.size(); ++k) {
+      const RelationalGroundingResult g = ground_relational(points, f, room.utterances[k].text, embed, grouping, config);
+      const Eigen::Vector3d none = Eigen::Vector3d::Zero();
+      record_answer(out, room, k, g.boxes.empty() ? none : g.boxes[0].min, g.boxes.empty() ? none : g.boxes[0].max);
+      const synth::Utterance& u = room.utterances[k];
+      const ObjectBox& target = room.objects.at(u.target_id);
+      double best = 0;
+      for (const GroundedBox& b : g.boxes) best = std::max(best, box_iou(b.min, b.max, target.min, target.max));
+      diag->candidates.add(best);
+      if (!g.applied) continue;
+      ++diag->applied;
+      for (size_t a = 0; a < g.anchors.size() && a < u.anchor_ids.size(); ++a) {
+        const ObjectBox& truth = room.objects.at(u.anchor_ids[a]);
+        diag->anchors.add(box_iou(g.anchors[a].min, g.anchors[a].max, truth.min, truth.max));
+      }
     }
     total_s += seconds_since(t0);
   }
@@ -91,6 +171,13 @@ int main(int argc, char** argv) {
   app.add_option("--model-cloud", model_cloud,
                  "network on the raw lifted cloud (default weights/grounding_cloud.pt)");
   app.add_option("--cache-dir", cache_dir, "the rooms' map cache (default as higs_train grounding)");
+  bool training_free_only = false;
+  std::string relational_config_file;
+  app.add_option("--relational-config", relational_config_file,
+                 "JSON with sections \"ground\" and \"ground_relational\" for the relational row (default: the "
+                 "defaults ground --method relational runs with)");
+  app.add_flag("--training-free-only", training_free_only,
+               "only the similarity and relational rows (no network is loaded)");
   higs::bench::add_bench_options(app, bo);
   return higs::bench::run_bench(app, bo, argc, argv, [&] {
     using namespace higs;
@@ -126,11 +213,21 @@ int main(int argc, char** argv) {
     std::vector<Row> rows;
     double points_mb = 0;
     PriorBoxes prior;
-    GroundingEvaluation free = similarity_grounding(rooms, mappers.vl_decoder, &points_mb, &prior);
+    std::vector<bool> seen;
+    GroundingEvaluation free = similarity_grounding(rooms, mappers.vl_decoder, &points_mb, &prior, &seen);
     const double free_ms = free.ms_per_query;
+    const Json relational_json = relational_config_file.empty() ? Json::object() : load_json_file(relational_config_file);
+    const FreeGroundingConfig relational_grouping =
+        FreeGroundingConfig::from_json(relational_json.value("ground", Json::object()), "ground");
+    const RelationalGroundingConfig relational_config =
+        RelationalGroundingConfig::from_json(relational_json.value("ground_relational", Json::object()), "ground_relational");
+    RelationalDiagnostics relational_diag;
+    GroundingEvaluation relational =
+        relational_grounding(rooms, mappers.vl_decoder, relational_grouping, relational_config, &relational_diag);
     for (const auto& [name, path, mb] :
          {std::tuple<std::string, std::string, double>{"network w/ SDF", model.empty() ? cli::default_weights_path("grounding.pt") : model, sdf_vl_mb / nr},
           {"network w/o SDF", model_no_sdf.empty() ? cli::default_weights_path("grounding_no_sdf.pt") : model_no_sdf, vl_mb / nr}}) {
+      if (training_free_only) break;
       GroundingNet net = load_grounding_net(path);
       rows.push_back({name, evaluate_grounding(net, rooms, 16, mappers.vl_decoder), mb});
       // The same network choosing among similarity's boxes: its memory is
@@ -140,15 +237,18 @@ int main(int argc, char** argv) {
       rows.push_back({name + " + sim.", std::move(fused), sdf_vl_mb / nr + points_mb});
     }
     rows.push_back({"similarity (free)", std::move(free), sdf_vl_mb / nr + points_mb});
+    rows.push_back({"similarity + relations", std::move(relational), sdf_vl_mb / nr + points_mb});
     std::string cloud_path = model_cloud;
-    if (cloud_path.empty()) {
+    if (training_free_only) {
+      std::printf("--training-free-only: the network rows are left out\n");
+    } else if (cloud_path.empty()) {
       try {
         cloud_path = cli::default_weights_path("grounding_cloud.pt");
       } catch (const Error&) {
         cloud_path.clear();  // not trained yet: the row is left out
       }
     }
-    if (!cloud_path.empty()) {
+    if (!training_free_only && !cloud_path.empty()) {
       GroundingRoomInput cloud = tc.input;
       cloud.kind = "cloud";
       const std::vector<GroundingRoom> cloud_rooms =
@@ -158,7 +258,7 @@ int main(int argc, char** argv) {
       GroundingNet net = load_grounding_net(cloud_path);
       rows.push_back({"network, raw cloud", evaluate_grounding(net, cloud_rooms, 16, mappers.vl_decoder),
                       cloud_mb / double(cloud_rooms.size())});
-    } else {
+    } else if (!training_free_only) {
       std::printf("no weights/grounding_cloud.pt: the raw-cloud row is left out (higs_train grounding --input cloud)\n");
     }
     std::printf("\n%zu %s rooms, %d utterances\n", rooms.size(), split.c_str(), utterances);
@@ -199,6 +299,28 @@ int main(int argc, char** argv) {
       std::printf(" %10.3f %10.3f %10.3f\n", o.anchor_rate(), o.chance(),
                   o.named.hit25 ? double(r.e.all.hit25) / o.named.hit25 : 0.0);
     }
+    const RelationalDiagnostics& rd = relational_diag;
+    std::printf("\nsimilarity + relations: relation applied to %d of %d utterances; target among the candidates "
+                "%.3f / %.3f; anchors found %.3f / %.3f (%d anchors)\n",
+                rd.applied, utterances, rd.candidates.acc25(), rd.candidates.acc50(), rd.anchors.acc25(),
+                rd.anchors.acc50(), rd.anchors.n);
+    // The utterances whose target the map saw: what the methods do where an
+    // answer is possible at all.
+    const int n_seen = int(std::count(seen.begin(), seen.end(), true));
+    std::printf("\ntargets the map saw (>= %lld surface points in the box grown by 5 cm): %d of %d utterances (%.3f)\n",
+                static_cast<long long>(kSeenPoints), n_seen, utterances, utterances ? double(n_seen) / utterances : 0.0);
+    std::printf("%-24s %15s\n", "on those, Acc@25/@50", "");
+    for (auto& r : rows) {
+      if (r.e.answer_iou.size() != seen.size()) continue;  // not the same utterances
+      GroundingTally t;
+      for (size_t i = 0; i < seen.size(); ++i) {
+        if (seen[i]) t.add(r.e.answer_iou[i]);
+      }
+      std::printf("%-24s", r.name.c_str());
+      pair(t);
+      std::printf("\n");
+      results[r.name]["on_seen_targets"] = t.to_json();
+    }
     std::printf("\nper relation, Acc@25 / Acc@50:\n%-10s %5s", "relation", "n");
     for (const auto& r : rows) std::printf("  %-19s", r.name.c_str());
     std::printf("\n");
@@ -215,6 +337,10 @@ int main(int argc, char** argv) {
                                        {"split", split},
                                        {"seeds", seeds},
                                        {"utterances", utterances},
+                                       {"relational_diagnostics", relational_diag.to_json()},
+                                       {"utterances_with_seen_target", n_seen},
+                                       {"relational_config", {{"ground", relational_grouping.to_json()},
+                                                              {"ground_relational", relational_config.to_json()}}},
                                        {"results", results}});
     }
     return 0;

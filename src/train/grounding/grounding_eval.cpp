@@ -39,6 +39,7 @@ double record_answer(GroundingEvaluation& e, const GroundingRoom& room, size_t u
   const double iou = box_iou(min, max, gt.min, gt.max);
   e.all.add(iou);
   e.by_relation[u.relation].add(iou);
+  e.answer_iou.push_back(iou);
   const std::vector<int> named = objects_named_like_target(room, utterance);
   double best = iou;
   for (int id : named) best = std::max(best, box_iou(min, max, room.objects.at(id).min, room.objects.at(id).max));

@@ -53,6 +53,7 @@ struct GroundingEvaluation {
   GroundingTally surface_box;  // top-1 proposal, mask_box on the surface
   GroundingTally oracle;       // best IoU among the M proposals' answer boxes
   GroundingOutcomes outcomes;  // what the answer boxes landed on
+  std::vector<double> answer_iou;  // every recorded answer's IoU, in the order recorded (rooms, then utterances)
   int on_target = 0;        // top-1 proposal's peak vertex in the target's vertex mask
   double ms_per_query = 0;
   double on_target_rate() const { return all.n ? double(on_target) / all.n : 0.0; }
@@ -60,7 +61,7 @@ struct GroundingEvaluation {
 };
 
 // Scores one answer box of utterance `utterance` of `room`: all,
-// by_relation and outcomes. Returns its IoU with the target.
+// by_relation, outcomes and answer_iou. Returns its IoU with the target.
 double record_answer(GroundingEvaluation& e, const GroundingRoom& room, size_t utterance, const Eigen::Vector3d& min,
                      const Eigen::Vector3d& max);
 

@@ -1,7 +1,9 @@
 // higs_infer ground: grounding of a text query in a map with a VL field,
 // by the SDF-guided grounding network (--model; Sec. 3.3.1), training-free
 // (--method similarity; Sec. 3.3.2 of the paper), or by similarity's boxes
-// in the order the network's proposals land on them (--method fused):
+// in the order the network's proposals land on them (--method fused), or
+// with the query's spatial relation measured on similarity's boxes
+// (--method relational):
 // boxes.json (ranked boxes) and ground.png (top view coloured by the
 // network's vertex mask or by similarity, boxes drawn).
 #include <spdlog/spdlog.h>
@@ -17,12 +19,14 @@
 #include "cli/common/sdf_map_input.h"
 #include "cli/common/weights.h"
 #include "core/base/error.h"
+#include "core/base/unit_rows.h"
 #include "core/base/file_util.h"
 #include "core/synth/semantics.h"
 #include "core/viz/grounding_plot.h"
 #include "models/decoders/vl_decoder.h"
 #include "models/grounding/free_grounding.h"
 #include "models/grounding/grounding_net.h"
+#include "models/grounding/relational_grounding.h"
 #include "models/grounding/similarity_prior.h"
 #include "models/grounding/surface_queries.h"
 
@@ -36,7 +40,7 @@ struct GroundOptions {
   std::string vl_decoder;         // "" = weights/vl_decoder.pt
   double surface_voxel_m = 0.05;  // query points: vertices of the map's mesh at this spacing
   std::vector<double> truth;      // optional ground-truth box, 6 numbers
-  std::string method;             // "" = network with --model, else similarity
+  std::string method;             // "" = network with --model, else relational
   std::string model;
   int max_boxes = 5;
 };
@@ -122,6 +126,22 @@ std::vector<float> float_vector(const torch::Tensor& t) {
   return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
 }
 
+// The outputs of the point-based methods: boxes.json (with top1_iou against
+// --truth), ground.png (the points coloured by `scores`, the first three
+// boxes drawn), the effective config; then the folder is swapped in.
+void write_point_outputs(const GroundOptions& o, Json result, const torch::Tensor& points, const torch::Tensor& scores,
+                         const std::vector<GroundingPlotBox>& boxes, const std::optional<GroundingPlotBox>& truth,
+                         Json config, StagedFolder& staged) {
+  if (truth && !boxes.empty()) result["top1_iou"] = box_iou(boxes[0].min, boxes[0].max, truth->min, truth->max);
+  write_file_atomic(staged.staged("boxes.json"), result.dump(2) + "\n");
+  const std::vector<GroundingPlotBox> drawn(boxes.begin(), boxes.begin() + long(std::min<size_t>(3, boxes.size())));
+  write_grounding_plot_png(staged.staged("ground.png"), ground_points_vector(points), float_vector(scores), drawn, truth,
+                           {"\"" + o.text + "\"", 720});
+  config["input"] = o.input.to_json();
+  write_effective_config(staged.path(), config);
+  staged.commit();
+}
+
 void run_ground_network(const GroundOptions& o, const SdfMap& map, const std::optional<GroundingPlotBox>& truth,
                         StagedFolder& staged) {
   const NetworkRun n = run_network(o, map, o.max_boxes, 0.5);
@@ -175,7 +195,7 @@ void run_ground_fused(const GroundOptions& o, const SdfMap& map, const FreeGroun
       b["proposal_iou"] = ob.iou;
     }
     boxes.push_back(b);
-    if (drawn.size() < 3) drawn.push_back({g.min, g.max});
+    drawn.push_back({g.min, g.max});
   }
   Json result = {{"text", o.text},
                  {"method", "fused"},
@@ -186,14 +206,8 @@ void run_ground_fused(const GroundOptions& o, const SdfMap& map, const FreeGroun
                  {"map", o.input.map},
                  {"config", config.to_json()},
                  {"prior", prior_config.to_json()}};
-  if (truth && !drawn.empty()) result["top1_iou"] = box_iou(drawn[0].min, drawn[0].max, truth->min, truth->max);
-  write_file_atomic(staged.staged("boxes.json"), result.dump(2) + "\n");
-  write_grounding_plot_png(staged.staged("ground.png"), ground_points_vector(sim.points),
-                           float_vector(sim.result.scores), drawn, truth, {"\"" + o.text + "\"", 720});
-  write_effective_config(staged.path(), {{"ground", config.to_json()},
-                                         {"ground_prior", prior_config.to_json()},
-                                         {"input", o.input.to_json()}});
-  staged.commit();
+  write_point_outputs(o, result, sim.points, sim.result.scores, drawn, truth,
+                      {{"ground", config.to_json()}, {"ground_prior", prior_config.to_json()}}, staged);
   if (boxes.empty()) {
     std::printf("no box for \"%s\"\n", o.text.c_str());
   } else {
@@ -205,15 +219,69 @@ void run_ground_fused(const GroundOptions& o, const SdfMap& map, const FreeGroun
                sim.points.size(0), n.answers.size(), o.out);
 }
 
-void run_ground(const AppState& state, GroundOptions o) {
-  if (o.method.empty()) o.method = o.model.empty() ? "similarity" : "network";
-  if (o.method != "network" && o.method != "similarity" && o.method != "fused") {
-    throw Error("ground: --method '" + o.method + "' is not a method; use network, similarity or fused");
+// Target, relation and anchors grounded on their own by similarity, the
+// relation measured on the boxes (models/grounding/relational_grounding.h).
+void run_ground_relational(const GroundOptions& o, const SdfMap& map, const FreeGroundingConfig& config,
+                           const RelationalGroundingConfig& relational, const std::optional<GroundingPlotBox>& truth,
+                           StagedFolder& staged) {
+  std::string vl_path;
+  VlField vl = ground_vl_field(o, map, &vl_path);
+  const torch::Tensor points = vl_surface_points(map, vl, o.surface_voxel_m, "ground: the map '" + o.input.map + "'");
+  const torch::Tensor f = vl->features_no_grad(points);
+  const synth::SemanticTable table;
+  const RelationalGroundingResult r =
+      ground_relational(points, unit_rows(f), o.text,
+                        [&](const std::string& phrase) { return table.text_embedding(phrase); }, config, relational);
+  Json boxes = Json::array();
+  std::vector<GroundingPlotBox> drawn;
+  for (size_t k = 0; k < r.boxes.size() && int(k) < o.max_boxes; ++k) {
+    Json b = r.boxes[k].to_json();
+    if (r.applied) b["fit"] = r.fit[k];
+    boxes.push_back(b);
+    drawn.push_back({r.boxes[k].min, r.boxes[k].max});
   }
-  const Json doc = resolve_config(state.opts, {"ground", "ground_prior"});
+  Json anchors = Json::array();
+  for (size_t k = 0; k < r.anchors.size(); ++k) {
+    anchors.push_back({{"text", r.query.anchors[k]}, {"box", r.anchors[k].to_json()["box"]}});
+  }
+  Json result = {{"text", o.text},
+                 {"method", "relational"},
+                 {"relation", r.query.relation},
+                 {"relation_words", r.query.relation_words},
+                 {"target", r.query.target},
+                 {"anchors", anchors},
+                 {"relation_applied", r.applied},
+                 {"boxes", boxes},
+                 {"query_points", points.size(0)},
+                 {"map", o.input.map},
+                 {"vl_decoder", vl_path},
+                 {"config", config.to_json()},
+                 {"relational", relational.to_json()}};
+  write_point_outputs(o, result, points, r.scores, drawn, truth,
+                      {{"ground", config.to_json()}, {"ground_relational", relational.to_json()}}, staged);
+  if (boxes.empty()) {
+    std::printf("no box for \"%s\"\n", o.text.c_str());
+  } else {
+    std::printf("\"%s\": box %s (%s)\n", o.text.c_str(), boxes[0]["box"].dump().c_str(),
+                r.applied ? ("target '" + r.query.target + "', relation " + r.query.relation + " measured on " +
+                             std::to_string(r.boxes.size()) + " candidates").c_str()
+                          : "similarity of the whole text: no relation applied");
+  }
+  spdlog::info("ground: {} boxes, relation '{}' {} -> '{}'", boxes.size(), r.query.relation,
+               r.applied ? "applied" : "not applied", o.out);
+}
+
+void run_ground(const AppState& state, GroundOptions o) {
+  if (o.method.empty()) o.method = o.model.empty() ? "relational" : "network";
+  if (o.method != "network" && o.method != "similarity" && o.method != "fused" && o.method != "relational") {
+    throw Error("ground: --method '" + o.method + "' is not a method; use network, similarity, fused or relational");
+  }
+  const Json doc = resolve_config(state.opts, {"ground", "ground_prior", "ground_relational"});
   const FreeGroundingConfig config = FreeGroundingConfig::from_json(doc.value("ground", Json::object()), "ground");
   const SimilarityPriorConfig prior_config =
       SimilarityPriorConfig::from_json(doc.value("ground_prior", Json::object()), "ground_prior");
+  const RelationalGroundingConfig relational_config =
+      RelationalGroundingConfig::from_json(doc.value("ground_relational", Json::object()), "ground_relational");
   if (!o.truth.empty() && o.truth.size() != 6) {
     throw Error("ground: --truth takes 6 numbers x0 y0 z0 x1 y1 z1, got " + std::to_string(o.truth.size()));
   }
@@ -228,6 +296,7 @@ void run_ground(const AppState& state, GroundOptions o) {
   if (!o.truth.empty()) truth = GroundingPlotBox{{o.truth[0], o.truth[1], o.truth[2]}, {o.truth[3], o.truth[4], o.truth[5]}};
   if (o.method == "network") return run_ground_network(o, map, truth, staged);
   if (o.method == "fused") return run_ground_fused(o, map, config, prior_config, truth, staged);
+  if (o.method == "relational") return run_ground_relational(o, map, config, relational_config, truth, staged);
   const SimilarityRun sim = run_similarity(o, map, config);
   const torch::Tensor& points = sim.points;
   const FreeGroundingResult& r = sim.result;
@@ -241,14 +310,9 @@ void run_ground(const AppState& state, GroundOptions o) {
                  {"vl_decoder", sim.vl_path},
                  {"config", config.to_json()}};
   result["method"] = "similarity";
-  if (truth && !r.boxes.empty()) result["top1_iou"] = box_iou(r.boxes[0].min, r.boxes[0].max, truth->min, truth->max);
-  write_file_atomic(staged.staged("boxes.json"), result.dump(2) + "\n");
   std::vector<GroundingPlotBox> drawn;
-  for (size_t k = 0; k < std::min<size_t>(3, r.boxes.size()); ++k) drawn.push_back({r.boxes[k].min, r.boxes[k].max});
-  write_grounding_plot_png(staged.staged("ground.png"), ground_points_vector(points), float_vector(r.scores), drawn,
-                           truth, {"\"" + o.text + "\"", 720});
-  write_effective_config(staged.path(), {{"ground", config.to_json()}, {"input", o.input.to_json()}});
-  staged.commit();
+  for (const auto& b : r.boxes) drawn.push_back({b.min, b.max});
+  write_point_outputs(o, result, points, r.scores, drawn, truth, {{"ground", config.to_json()}}, staged);
   if (r.boxes.empty()) {
     std::printf("no box for \"%s\"\n", o.text.c_str());
   } else {
@@ -273,8 +337,8 @@ void add_ground_command(CLI::App& app, AppState& state) {
       "the extent of its mask (net.answer_box \"mask\": on the SDF's surface for a network with SDF\n"
       "features) with the head's box beside it (\"head_box\"); ground.png colours the vertices by the\n"
       "best proposal's mask. The query must share words with the model's vocabulary.\n"
-      "--method similarity (the default without --model, training-free): the text is embedded by the synthetic world's text side (the stand-in for CLIP's text\n"
-      "encoder). The map's surface (mesh vertices at --surface-voxel) is decoded by the VL field,\n"
+      "--method similarity (training-free): the text is embedded by the synthetic world's text side\n"
+      "(the stand-in for CLIP's text encoder). The map's surface (mesh vertices at --surface-voxel) is decoded by the VL field,\n"
       "scored by cosine similarity, and points within ground.relative_margin of the best score are\n"
       "grouped into objects by connected cells of ground.cluster_voxel_m (config section \"ground\"),\n"
       "ranked by score mass (sum of score - threshold over their points).\n"
@@ -283,16 +347,24 @@ void add_ground_command(CLI::App& app, AppState& state) {
       "ground_prior.min_iou (0.25), the rest after in similarity's order; when no proposal lands\n"
       "on one, similarity's best box comes first. Each box adds \"similarity_rank\" and, when a\n"
       "proposal landed, \"proposal\", \"confidence\", \"proposal_iou\".\n"
+      "--method relational (the default without --model, training-free): the query is read as\n"
+      "target, relation and anchors (closest, farthest, next to, on, under, left/right of, between, biggest, smallest and their synonyms);\n"
+      "each phrase is grounded by similarity, the anchor is its best box, and the target's boxes (those\n"
+      "with ground_relational.min_mass_ratio (0.1) of the best one's mass, none on an anchor) are\n"
+      "ordered by the relation measured on the boxes (\"fit\", higher is better). Left/right cannot be\n"
+      "told from a box (it has no front): those queries keep the candidates nearest the anchor. A\n"
+      "query without relation words is similarity of the whole text. boxes.json adds \"relation\",\n"
+      "\"target\", \"anchors\" (text and box) and \"relation_applied\".\n"
       "boxes.json: {\"text\", \"boxes\": [{\"box\": [x0,y0,z0,x1,y1,z1], \"score\", \"mass\", \"points\"}, ...]}, best first.");
   o->input.add_options(cmd, true);
   cmd->add_option("--text", o->text, "Query, e.g. \"the red chair\"")->required();
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--vl-decoder", o->vl_decoder, "VL decoder weights (default: weights/vl_decoder.pt)");
   cmd->add_option("--method", o->method,
-                  "network, similarity or fused (default: network with --model, else similarity)");
+                  "network, similarity, fused or relational (default: network with --model, else relational)");
   cmd->add_option("--model", o->model,
                   "Grounding network weights (--method network or fused; default: weights/grounding.pt)");
-  cmd->add_option("--max-boxes", o->max_boxes, "Boxes written by the network and fused paths")
+  cmd->add_option("--max-boxes", o->max_boxes, "Boxes written by the network, fused and relational paths")
       ->check(kPositive)
       ->capture_default_str();
   cmd->add_option("--surface-voxel", o->surface_voxel_m, "Spacing of the surface query points in metres")
