@@ -42,6 +42,8 @@ TEST(GroundingCli, TrainsResumesAndGroundsWithTheNetwork) {
   EXPECT_EQ(full["world_size"], 1);
   EXPECT_EQ(full["rooms"]["train"].get<int>() + full["rooms"]["val"].get<int>(), 2);
   EXPECT_GT(full["final_metrics"]["training"]["all"]["queries"].get<int>(), 0);
+  EXPECT_GE(full["rooms"]["train_utterances_unseen_target"].get<int>(), 0);
+  EXPECT_LE(full["rooms"]["train_utterances_unseen_target"].get<int>(), full["rooms"]["train_utterances"].get<int>());
   EXPECT_GT(full["config"]["net"]["vocabulary"]["words"].size(), 10u);
   ASSERT_EQ(loss_curve(full).size(), 3u);
   EXPECT_TRUE(std::filesystem::exists(dir + "/cache/grounding_rooms/room_3002.higs"));

@@ -307,8 +307,15 @@ int main(int argc, char** argv) {
     // The utterances whose target the map saw: what the methods do where an
     // answer is possible at all.
     const int n_seen = int(std::count(seen.begin(), seen.end(), true));
-    std::printf("\ntargets the map saw (>= %lld surface points in the box grown by 5 cm): %d of %d utterances (%.3f)\n",
-                static_cast<long long>(kSeenPoints), n_seen, utterances, utterances ? double(n_seen) / utterances : 0.0);
+    int with_vertex = 0;  // the looser rule training skips by (targets_seen)
+    for (const auto& room : rooms) {
+      const std::vector<bool> v = targets_seen(room);
+      with_vertex += int(std::count(v.begin(), v.end(), true));
+    }
+    std::printf("\ntargets the map saw (>= %lld surface points in the box grown by 5 cm): %d of %d utterances (%.3f); "
+                "targets with a map vertex in their cell (training's skip_unseen_targets rule): %d\n",
+                static_cast<long long>(kSeenPoints), n_seen, utterances, utterances ? double(n_seen) / utterances : 0.0,
+                with_vertex);
     std::printf("%-24s %15s\n", "on those, Acc@25/@50", "");
     for (auto& r : rows) {
       if (r.e.answer_iou.size() != seen.size()) continue;  // not the same utterances
@@ -339,6 +346,7 @@ int main(int argc, char** argv) {
                                        {"utterances", utterances},
                                        {"relational_diagnostics", relational_diag.to_json()},
                                        {"utterances_with_seen_target", n_seen},
+                                       {"utterances_with_target_vertex", with_vertex},
                                        {"relational_config", {{"ground", relational_grouping.to_json()},
                                                               {"ground_relational", relational_config.to_json()}}},
                                        {"results", results}});

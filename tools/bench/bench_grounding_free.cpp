@@ -7,7 +7,9 @@
 // Queries per room: "the {category}" for every object whose category is
 // unique in the room (category), "the {colour} {category}" for objects whose
 // category repeats but whose colour + category does not (category + colour),
-// and the generator's referring expressions (spatial). Top-1 box IoU with the
+// and the generator's referring expressions (spatial; also grounded with
+// their relation measured on the boxes, "spatial, relational", as ground
+// --method relational does; "all" leaves those out). Top-1 box IoU with the
 // ground-truth box >= 0.25 / 0.5 gives Acc@25 / Acc@50. Memory: raw =
 // points x (3 + 768) float32; ours = SDF + VL grids (features and index
 // tensors) + the query points (3 float32 each). Each room is also mapped
@@ -26,6 +28,7 @@
 #include "core/data/synth_dataset.h"
 #include "models/grounding/free_grounding.h"
 #include "models/grounding/grounding_tally.h"
+#include "models/grounding/relational_grounding.h"
 #include "slam/mapping/sdf_map_run.h"
 #include "slam/semantics/feature_lifting.h"
 #include "slam/semantics/vl_encoder_init.h"
@@ -100,6 +103,7 @@ int main(int argc, char** argv) {
         load_vl_encoders(std::filesystem::path(cli::default_weights_path("vl_decoder.pt")).parent_path().string(), 2);
     const synth::SemanticTable table;
     const FreeGroundingConfig gc;
+    const TextEmbedder embed = [&](const std::string& phrase) { return table.text_embedding(phrase); };
     std::map<std::string, std::map<std::string, higs::GroundingTally>> tally;  // input -> type -> tally
     double raw_mb = 0, ours_mb = 0, joint_s = 0, sdf_only_s = 0;
     Json rooms = Json::array();
@@ -171,6 +175,16 @@ int main(int argc, char** argv) {
           tally[input]["all"].add(iou);
           room_tally[input][q.type].add(iou);
           record[input + "_iou"] = iou;
+          if (q.type == "spatial") {
+            // The same query with its relation measured on the boxes
+            // (ground --method relational), on the same points.
+            const RelationalGroundingResult rg = ground_relational(raw_points, f, q.text, embed, gc, {});
+            const double riou =
+                rg.boxes.empty() ? 0.0 : box_iou(rg.boxes[0].min, rg.boxes[0].max, gt.min, gt.max);
+            tally[input]["spatial, relational"].add(riou);
+            room_tally[input]["spatial, relational"].add(riou);
+            record[input + "_relational_iou"] = riou;
+          }
         }
         per_query.push_back(record);
       }
@@ -197,7 +211,7 @@ int main(int argc, char** argv) {
     std::printf("\n%-6s %-17s %8s %8s %8s %10s\n", "input", "queries", "n", "Acc@25", "Acc@50", "MB/room");
     Json results;
     for (const char* input : {"raw", "ours"}) {
-      for (const char* type : {"category", "category+colour", "spatial", "all"}) {
+      for (const char* type : {"category", "category+colour", "spatial", "all", "spatial, relational"}) {
         const higs::GroundingTally& t = tally[input][type];
         std::printf("%-6s %-17s %8d %8.3f %8.3f %10.2f\n", input, type, t.n, t.acc25(),
                     t.acc50(), (std::string(input) == "raw" ? raw_mb : ours_mb) / nr);

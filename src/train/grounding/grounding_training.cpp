@@ -20,8 +20,6 @@
 namespace higs {
 namespace {
 
-using GroundingItems = std::vector<std::pair<size_t, std::vector<size_t>>>;
-
 GroundingTarget gt_target(const GroundingRoom& room, const torch::Tensor& kept, size_t u, const TokenBatch& batch,
                           int64_t b) {
   const synth::Utterance& utt = room.utterances[u];
@@ -37,28 +35,6 @@ GroundingTarget gt_target(const GroundingRoom& room, const torch::Tensor& kept, 
   return t;
 }
 
-// The items of epoch `epoch`, from (seed, epoch) alone: each room's
-// utterances shuffled, the first per_room of them (0 = all) cut into items,
-// then the items shuffled.
-GroundingItems epoch_items(const std::vector<GroundingRoom>& rooms, const std::vector<size_t>& train, int per_item,
-                           int per_room, uint64_t seed, int epoch) {
-  auto gen = at::make_generator<at::CPUGeneratorImpl>(seed * 1000003ull + uint64_t(epoch) + 1);
-  GroundingItems items;
-  for (size_t r : train) {
-    const int64_t all = int64_t(rooms[r].utterances.size());
-    const int64_t n = per_room > 0 ? std::min<int64_t>(all, per_room) : all;
-    const torch::Tensor order = torch::randperm(all, gen, torch::kInt64);
-    for (int64_t start = 0; start < n; start += per_item) {
-      std::vector<size_t> u;
-      for (int64_t k = start; k < std::min(n, start + per_item); ++k) u.push_back(size_t(order[k].item<int64_t>()));
-      items.emplace_back(r, std::move(u));
-    }
-  }
-  const torch::Tensor order = torch::randperm(int64_t(items.size()), gen, torch::kInt64);
-  GroundingItems shuffled;
-  for (int64_t k = 0; k < order.size(0); ++k) shuffled.push_back(items[size_t(order[k].item<int64_t>())]);
-  return shuffled;
-}
 
 std::vector<torch::nn::BatchNorm1dImpl*> batch_norms(GroundingNet& net) {
   std::vector<torch::nn::BatchNorm1dImpl*> out;
@@ -154,6 +130,38 @@ int gt_load(const std::string& path, GroundingNet& net, torch::optim::Adam& opt,
 
 }  // namespace
 
+std::vector<bool> targets_seen(const GroundingRoom& room) {
+  std::vector<bool> seen;
+  for (const auto& u : room.utterances) {
+    const auto it = room.vertex_masks.find(u.target_id);
+    seen.push_back(it != room.vertex_masks.end() && it->second.sum().item<double>() > 0);
+  }
+  return seen;
+}
+
+GroundingItems epoch_items(const std::vector<GroundingRoom>& rooms, const std::vector<size_t>& train, int per_item,
+                           int per_room, uint64_t seed, int epoch, const std::vector<std::vector<bool>>& usable) {
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(seed * 1000003ull + uint64_t(epoch) + 1);
+  GroundingItems items;
+  for (size_t r : train) {
+    const int64_t all = int64_t(rooms[r].utterances.size());
+    const torch::Tensor order = torch::randperm(all, gen, torch::kInt64);
+    std::vector<size_t> kept;
+    for (int64_t k = 0; k < all && (per_room <= 0 || int64_t(kept.size()) < per_room); ++k) {
+      const size_t u = size_t(order[k].item<int64_t>());
+      if (usable.empty() || usable[r][u]) kept.push_back(u);
+    }
+    for (size_t start = 0; start < kept.size(); start += size_t(per_item)) {
+      items.emplace_back(r, std::vector<size_t>(kept.begin() + long(start),
+                                                kept.begin() + long(std::min(kept.size(), start + size_t(per_item)))));
+    }
+  }
+  const torch::Tensor order = torch::randperm(int64_t(items.size()), gen, torch::kInt64);
+  GroundingItems shuffled;
+  for (int64_t k = 0; k < order.size(0); ++k) shuffled.push_back(items[size_t(order[k].item<int64_t>())]);
+  return shuffled;
+}
+
 double grounding_training_step(GroundingNet& net, torch::optim::Optimizer& optimizer,
                                const std::vector<GroundingRoom>& rooms, const GroundingItems& items,
                                const GroundingTrainingConfig& config, const DistributedContext& engine,
@@ -236,7 +244,17 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
       for (const auto& u : rooms[r].utterances) texts.push_back(u.text);
     nc.vocabulary = TextVocabulary::from_texts(texts, compounds);
   }
-  for (size_t r : train) res.utterances += int(rooms[r].utterances.size());
+  std::vector<std::vector<bool>> usable;  // empty: every utterance steps
+  if (c.skip_unseen_targets) usable.resize(rooms.size());
+  for (size_t r : train) {
+    res.utterances += int(rooms[r].utterances.size());
+    const std::vector<bool> seen = targets_seen(rooms[r]);
+    res.unseen_target_utterances += int(std::count(seen.begin(), seen.end(), false));
+    if (c.skip_unseen_targets) usable[r] = seen;
+  }
+  spdlog::info("train grounding: {} of the {} training utterances name a target without a map vertex ({})",
+               res.unseen_target_utterances, res.utterances,
+               c.skip_unseen_targets ? "left out of the steps" : "kept: skip_unseen_targets is off");
   // A cloud's features are the lifted ones already (the word vectors' space).
   if (nc.vl_input == "decoded" && c.input.kind == "map") decode_grounding_rooms(rooms, mappers.vl_decoder);
   torch::manual_seed(c.seed);
@@ -270,12 +288,12 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
     throw Error("train_grounding: items_per_step (" + std::to_string(per_step) + ") must be a multiple of WORLD_SIZE (" +
                 std::to_string(engine.world_size()) + ")");
   }
-  int64_t steps_per_epoch = int64_t(epoch_items(rooms, train, c.utterances_per_item, c.max_utterances_per_room, c.seed, 0).size()) / per_step;
+  int64_t steps_per_epoch = int64_t(epoch_items(rooms, train, c.utterances_per_item, c.max_utterances_per_room, c.seed, 0, usable).size()) / per_step;
   if (steps_per_epoch == 0) throw Error("train_grounding: fewer items than items_per_step");
   t0 = Clock::now();
   Progress progress("grounding", int64_t(c.epochs - start) * steps_per_epoch);
   for (int epoch = start; epoch < c.epochs; ++epoch) {
-    const GroundingItems items = epoch_items(rooms, train, c.utterances_per_item, c.max_utterances_per_room, c.seed, epoch);
+    const GroundingItems items = epoch_items(rooms, train, c.utterances_per_item, c.max_utterances_per_room, c.seed, epoch, usable);
     GroundingTrainingResult::Epoch e;
     const int64_t steps = int64_t(items.size()) / per_step;
     for (int64_t s = 0; s < steps; ++s) {

@@ -45,6 +45,11 @@ struct GroundingTrainingConfig : TrainingRoomsConfig {
   // Utterances of a room per epoch, a fresh random subset each epoch (a room
   // has ~100-200, mostly the same objects and relations; 0 = all).
   int max_utterances_per_room = 32;
+  // Leave out of the gradient steps the utterances whose target has no
+  // vertex of the map in its cell: the trajectory never saw it, so neither
+  // mask nor box has anything to land on (about a sixth of the test and
+  // validation utterances, all in large rooms). The evaluations keep them.
+  bool skip_unseen_targets = true;
   int swa_epochs = 5;  // 0 = the last weights
   double grad_clip_norm = 1.0;  // 0 = no clipping
   int checkpoint_every = 1;     // epochs; 0 = only at the end
@@ -69,6 +74,7 @@ struct GroundingTrainingResult {
   GroundingEvaluation training;    // on the training rooms
   int epochs_done = 0, resumed_from_epoch = 0;
   int train_rooms = 0, val_rooms = 0, utterances = 0;
+  int unseen_target_utterances = 0;  // of the training rooms' utterances, target without a map vertex
   double data_time_s = 0, train_time_s = 0;
 };
 
@@ -80,6 +86,20 @@ struct GroundingTrainingResult {
 GroundingTrainingResult train_grounding(const GroundingTrainingConfig& config, const RoomMappers& mappers,
                                         const std::string& cache_dir, const std::string& checkpoint_path,
                                         bool resume, const DistributedContext& engine);
+
+// Whether each utterance's target has a vertex of the room's map in its
+// cell (its vertex mask is not empty): false when the trajectory never saw it.
+std::vector<bool> targets_seen(const GroundingRoom& room);
+
+// Items: (room index, utterance indices).
+using GroundingItems = std::vector<std::pair<size_t, std::vector<size_t>>>;
+
+// The items of epoch `epoch`, from (seed, epoch) alone: each training
+// room's utterances shuffled, the first per_room of them (0 = all) that
+// `usable` keeps (usable[room][utterance]; empty = every one) cut into
+// items of per_item, then the items shuffled.
+GroundingItems epoch_items(const std::vector<GroundingRoom>& rooms, const std::vector<size_t>& train, int per_item,
+                           int per_room, uint64_t seed, int epoch, const std::vector<std::vector<bool>>& usable = {});
 
 // The training step on fixed items, exposed for the data-parallel test: the
 // mean loss of `items` (room index, utterance indices) of which this process

@@ -25,6 +25,7 @@ GroundingTrainingConfig GroundingTrainingConfig::from_json(const Json& j, const 
   r.get("utterances_per_item", c.utterances_per_item);
   r.get("items_per_step", c.items_per_step);
   r.get("max_utterances_per_room", c.max_utterances_per_room);
+  r.get("skip_unseen_targets", c.skip_unseen_targets);
   r.get("swa_epochs", c.swa_epochs);
   r.get("grad_clip_norm", c.grad_clip_norm);
   r.get("checkpoint_every", c.checkpoint_every);
@@ -45,6 +46,7 @@ Json GroundingTrainingConfig::to_json() const {
             {"utterances_per_item", utterances_per_item},
             {"items_per_step", items_per_step},
             {"max_utterances_per_room", max_utterances_per_room},
+            {"skip_unseen_targets", skip_unseen_targets},
             {"swa_epochs", swa_epochs},
             {"grad_clip_norm", grad_clip_norm},
             {"checkpoint_every", checkpoint_every},

@@ -7,6 +7,7 @@
 #include <torch/optim/sgd.h>
 #include <torch/serialize.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 
@@ -45,6 +46,36 @@ TEST(GroundingRooms, TargetWordsOfTheGeneratorsUtterancesMatchTheTextRule) {
 // Table 2's raw-cloud input: no map, one row per occupied voxel with its
 // mean point inside the voxel and a unit lifted feature, the targets' masks
 // on those voxels, and no SDF (a network that reads SDF is refused).
+TEST(GroundingTraining, UtterancesAboutTargetsTheMapNeverSawStayOutOfTheSteps) {
+  // One room, five utterances; the target of utterances 1 and 3 (object 7)
+  // has an empty vertex mask, object 9 has none at all.
+  GroundingRoom room;
+  for (int k = 0; k < 5; ++k) {
+    synth::Utterance u;
+    u.text = "u" + std::to_string(k);
+    u.target_id = (k == 1 || k == 3) ? 7 : (k == 4 ? 9 : 5);
+    room.utterances.push_back(u);
+  }
+  room.vertex_masks[5] = torch::tensor({0.f, 1.f, 0.f});
+  room.vertex_masks[7] = torch::zeros({3});
+  const std::vector<bool> seen = targets_seen(room);
+  EXPECT_EQ(seen, (std::vector<bool>{true, false, true, false, false}));
+  const std::vector<GroundingRoom> rooms{room};
+  const auto utterances = [](const GroundingItems& items) {
+    std::vector<size_t> all;
+    for (const auto& [r, u] : items) all.insert(all.end(), u.begin(), u.end());
+    std::sort(all.begin(), all.end());
+    return all;
+  };
+  for (int epoch = 0; epoch < 4; ++epoch) {
+    EXPECT_EQ(utterances(epoch_items(rooms, {0}, 2, 0, 3, epoch)), (std::vector<size_t>{0, 1, 2, 3, 4}));
+    EXPECT_EQ(utterances(epoch_items(rooms, {0}, 2, 0, 3, epoch, {seen})), (std::vector<size_t>{0, 2}));
+    // The per-room cap counts the kept utterances only.
+    EXPECT_EQ(utterances(epoch_items(rooms, {0}, 1, 2, 3, epoch, {seen})), (std::vector<size_t>{0, 2}));
+    EXPECT_EQ(utterances(epoch_items(rooms, {0}, 1, 2, 3, epoch)).size(), 2u);
+  }
+}
+
 TEST(GroundingRooms, CloudInputIsTheLiftedCloudVoxelisedWithoutAMap) {
   GroundingTrainingConfig c;
   c.train_seeds = {3002};
