@@ -77,6 +77,8 @@ TEST(VlCli, GroundFindsTheUniquelyNamedObject) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir + "/g/ground.png"));
   const Json b = load_json_file(dir + "/g/boxes.json");
+  EXPECT_EQ(b["method"], "relational");  // the default without --model
+  EXPECT_FALSE(b["relation_applied"].get<bool>());  // no relation words: similarity of the whole text
   ASSERT_FALSE(b["boxes"].empty());
   EXPECT_GT(b["top1_iou"].get<double>(), 0.25) << b.dump(1);
   EXPECT_GT(b["boxes"][0]["score"].get<double>(), 0.8);
