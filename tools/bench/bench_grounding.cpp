@@ -4,7 +4,8 @@
 // the training-free relational grounding (ground --method relational).
 // Rooms: the seeds of 0..99 (never trained on) and of the training range
 // 3000..3119 whose referring split is "test" (training skips those;
-// --split val takes the validation rooms, which training scores), mapped
+// --split val takes the validation rooms, which training scores; --split
+// heldout every room of 0..99 and the test rooms of 3000..3119), mapped
 // with the training world settings (the grounding rooms' cache is shared
 // with higs_train grounding). Top-1 box IoU with the target's ground-truth
 // box >= 0.25 / 0.5 gives Acc@25 / Acc@50, overall and per relation.
@@ -163,8 +164,10 @@ int main(int argc, char** argv) {
                  "referring expressions are skipped)")
       ->capture_default_str();
   app.add_option("--split", split,
-                 "referring split of the rooms: test, or val (held out from training's gradients, scored at its end)")
-      ->check(CLI::IsMember({"test", "val"}))
+                 "referring split of the rooms: test, val (held out from training's gradients, scored at its end), "
+                 "or heldout (every room of 0..99, which no network trains on, then the test rooms of 3000..3119; "
+                 "with --rooms 200 all of them)")
+      ->check(CLI::IsMember({"test", "val", "heldout"}))
       ->capture_default_str();
   app.add_option("--model", model, "network with SDF features (default weights/grounding.pt)");
   app.add_option("--model-no-sdf", model_no_sdf, "network without (default weights/grounding_no_sdf.pt)");
@@ -187,7 +190,11 @@ int main(int argc, char** argv) {
     for (uint64_t s = 0; s < 100; ++s) candidates.push_back(s);
     for (uint64_t s = 3000; s < 3120; ++s) candidates.push_back(s);
     for (uint64_t s : candidates) {
-      if (int(seeds.size()) < rooms_wanted && synth::split_for_seed(s, tc.synth.referring) == split) seeds.push_back(s);
+      // heldout: every room no network steps on, the validation rooms of
+      // the training range excepted (seeds 0..99 are never trained on).
+      const std::string room_split = synth::split_for_seed(s, tc.synth.referring);
+      const bool take = split == "heldout" ? (s < 3000 || room_split == "test") : room_split == split;
+      if (int(seeds.size()) < rooms_wanted && take) seeds.push_back(s);
     }
     RoomMappers mappers;
     mappers.decoder = load_sdf_decoder(cli::default_weights_path("sdf_decoder.pt"));
