@@ -52,16 +52,41 @@ int64_t points_in_box(const torch::Tensor& points, const Eigen::Vector3d& lo, co
   return ((points >= l) & (points <= h)).all(1).sum().item<int64_t>();
 }
 
-// Training-free grounding as `ground --method similarity` runs it: the VL
-// field decoded at the map's surface (mesh vertices at 5 cm inside the VL
-// grid), the default grouping. points_mb: their bytes per room (3 float32).
-// The meshing is part of the time per query (divided over a room's queries).
-// boxes: every utterance's boxes (the similarity prior of the fused rows).
-// seen: whether the map saw each utterance's target (kSeenPoints), in the
-// order the evaluation records answers.
+// The map's surface that `ground`'s training-free methods read (mesh
+// vertices at 5 cm inside the VL grid) and the VL field decoded there, once
+// per room for both rows; `seconds` (meshing and decoding) enters each
+// row's time per query, as every `ground` call does this work.
+struct RoomSurface {
+  torch::Tensor points, features;
+  double seconds = 0;
+};
+
+std::vector<RoomSurface> room_surfaces(const std::vector<higs::GroundingRoom>& rooms, higs::VlDecoder decoder) {
+  using namespace higs;
+  torch::NoGradGuard no_grad;
+  std::vector<RoomSurface> out;
+  for (const auto& room : rooms) {
+    const auto t0 = Clock::now();
+    VlField vl(room.map.submaps[0].vl, decoder);
+    vl->eval();
+    RoomSurface s;
+    s.points = vl_surface_points(room.map, vl, 0.05, "room " + std::to_string(room.seed));
+    s.features = vl->features_no_grad(s.points);
+    s.seconds = seconds_since(t0);
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+// Training-free grounding as `ground --method similarity` runs it on the
+// rooms' surfaces, the default grouping. points_mb: the surface points'
+// bytes per room (3 float32). boxes: every utterance's boxes (the
+// similarity prior of the fused rows). seen: whether the map saw each
+// utterance's target (kSeenPoints), in the order the evaluation records
+// answers.
 higs::GroundingEvaluation similarity_grounding(const std::vector<higs::GroundingRoom>& rooms,
-                                               higs::VlDecoder decoder, double* points_mb, higs::PriorBoxes* boxes,
-                                               std::vector<bool>* seen) {
+                                               const std::vector<RoomSurface>& surfaces, double* points_mb,
+                                               higs::PriorBoxes* boxes, std::vector<bool>* seen) {
   using namespace higs;
   torch::NoGradGuard no_grad;
   const synth::SemanticTable table;
@@ -71,21 +96,20 @@ higs::GroundingEvaluation similarity_grounding(const std::vector<higs::Grounding
   *points_mb = 0;
   boxes->clear();
   seen->clear();
-  for (const auto& room : rooms) {
+  for (size_t r = 0; r < rooms.size(); ++r) {
+    const GroundingRoom& room = rooms[r];
+    const torch::Tensor& points = surfaces[r].points;
     const auto t0 = Clock::now();
     boxes->emplace_back();
-    VlField vl(room.map.submaps[0].vl, decoder);
-    vl->eval();
-    const torch::Tensor points = vl_surface_points(room.map, vl, 0.05, "room " + std::to_string(room.seed));
     *points_mb += double(points.numel() * 4) / 1e6 / double(rooms.size());
-    const torch::Tensor features = vl->features_no_grad(points);
     for (size_t k = 0; k < room.utterances.size(); ++k) {
-      const FreeGroundingResult g = ground_free(points, features, table.text_embedding(room.utterances[k].text), gc);
+      const FreeGroundingResult g =
+          ground_free(points, surfaces[r].features, table.text_embedding(room.utterances[k].text), gc);
       const Eigen::Vector3d none = Eigen::Vector3d::Zero();  // no box: IoU 0 with everything
       record_answer(out, room, k, g.boxes.empty() ? none : g.boxes[0].min, g.boxes.empty() ? none : g.boxes[0].max);
       boxes->back().push_back(g.boxes);
     }
-    total_s += seconds_since(t0);
+    total_s += seconds_since(t0) + surfaces[r].seconds;
     for (const auto& u : room.utterances) {
       const ObjectBox& target = room.objects.at(u.target_id);
       seen->push_back(points_in_box(points, target.min, target.max, 0.05) >= kSeenPoints);
@@ -110,8 +134,8 @@ struct RelationalDiagnostics {
   }
 };
 
-
-higs::GroundingEvaluation relational_grounding(const std::vector<higs::GroundingRoom>& rooms, higs::VlDecoder decoder,
+higs::GroundingEvaluation relational_grounding(const std::vector<higs::GroundingRoom>& rooms,
+                                               const std::vector<RoomSurface>& surfaces,
                                                const higs::FreeGroundingConfig& grouping,
                                                const higs::RelationalGroundingConfig& config,
                                                RelationalDiagnostics* diag) {
@@ -122,13 +146,11 @@ higs::GroundingEvaluation relational_grounding(const std::vector<higs::Grounding
   GroundingEvaluation out;
   double total_s = 0;
   *diag = {};
-  for (const auto& room : rooms) {
+  for (size_t r = 0; r < rooms.size(); ++r) {
+    const GroundingRoom& room = rooms[r];
+    const torch::Tensor& points = surfaces[r].points;
     const auto t0 = Clock::now();
-    VlField vl(room.map.submaps[0].vl, decoder);
-    vl->eval();
-    const torch::Tensor points = vl_surface_points(room.map, vl, 0.05, "room " + std::to_string(room.seed));
-    torch::Tensor f = vl->features_no_grad(points);
-    f = unit_rows(f);
+    const torch::Tensor f = unit_rows(surfaces[r].features);  // once per room: its queries share it
     for (size_t k = 0; k < room.utterances.size(); ++k) {
       const RelationalGroundingResult g = ground_relational(points, f, room.utterances[k].text, embed, grouping, config);
       const Eigen::Vector3d none = Eigen::Vector3d::Zero();
@@ -145,7 +167,7 @@ higs::GroundingEvaluation relational_grounding(const std::vector<higs::Grounding
         diag->anchors.add(box_iou(g.anchors[a].min, g.anchors[a].max, truth.min, truth.max));
       }
     }
-    total_s += seconds_since(t0);
+    total_s += seconds_since(t0) + surfaces[r].seconds;
   }
   out.ms_per_query = out.all.n ? 1000.0 * total_s / out.all.n : 0.0;
   return out;
@@ -221,7 +243,8 @@ int main(int argc, char** argv) {
     double points_mb = 0;
     PriorBoxes prior;
     std::vector<bool> seen;
-    GroundingEvaluation free = similarity_grounding(rooms, mappers.vl_decoder, &points_mb, &prior, &seen);
+    const std::vector<RoomSurface> surfaces = room_surfaces(rooms, mappers.vl_decoder);
+    GroundingEvaluation free = similarity_grounding(rooms, surfaces, &points_mb, &prior, &seen);
     const double free_ms = free.ms_per_query;
     const Json relational_json = relational_config_file.empty() ? Json::object() : load_json_file(relational_config_file);
     const FreeGroundingConfig relational_grouping =
@@ -230,7 +253,7 @@ int main(int argc, char** argv) {
         RelationalGroundingConfig::from_json(relational_json.value("ground_relational", Json::object()), "ground_relational");
     RelationalDiagnostics relational_diag;
     GroundingEvaluation relational =
-        relational_grounding(rooms, mappers.vl_decoder, relational_grouping, relational_config, &relational_diag);
+        relational_grounding(rooms, surfaces, relational_grouping, relational_config, &relational_diag);
     for (const auto& [name, path, mb] :
          {std::tuple<std::string, std::string, double>{"network w/ SDF", model.empty() ? cli::default_weights_path("grounding.pt") : model, sdf_vl_mb / nr},
           {"network w/o SDF", model_no_sdf.empty() ? cli::default_weights_path("grounding_no_sdf.pt") : model_no_sdf, vl_mb / nr}}) {
@@ -246,16 +269,16 @@ int main(int argc, char** argv) {
     rows.push_back({"similarity (free)", std::move(free), sdf_vl_mb / nr + points_mb});
     rows.push_back({"similarity + relations", std::move(relational), sdf_vl_mb / nr + points_mb});
     std::string cloud_path = model_cloud;
-    if (training_free_only) {
-      std::printf("--training-free-only: the network rows are left out\n");
-    } else if (cloud_path.empty()) {
+    if (!training_free_only && cloud_path.empty()) {
       try {
         cloud_path = cli::default_weights_path("grounding_cloud.pt");
       } catch (const Error&) {
         cloud_path.clear();  // not trained yet: the row is left out
       }
     }
-    if (!training_free_only && !cloud_path.empty()) {
+    if (training_free_only) {
+      std::printf("--training-free-only: the network rows are left out\n");
+    } else if (!cloud_path.empty()) {
       GroundingRoomInput cloud = tc.input;
       cloud.kind = "cloud";
       const std::vector<GroundingRoom> cloud_rooms =
@@ -265,7 +288,7 @@ int main(int argc, char** argv) {
       GroundingNet net = load_grounding_net(cloud_path);
       rows.push_back({"network, raw cloud", evaluate_grounding(net, cloud_rooms, 16, mappers.vl_decoder),
                       cloud_mb / double(cloud_rooms.size())});
-    } else if (!training_free_only) {
+    } else {
       std::printf("no weights/grounding_cloud.pt: the raw-cloud row is left out (higs_train grounding --input cloud)\n");
     }
     std::printf("\n%zu %s rooms, %d utterances\n", rooms.size(), split.c_str(), utterances);

@@ -100,24 +100,37 @@ NetworkRun run_network(const GroundOptions& o, const SdfMap& map, int max_answer
   return out;
 }
 
-// Training-free grounding of one query: the VL field decoded at the map's
-// surface points, scored against the text, grouped into boxes.
-struct SimilarityRun {
+// The map's surface (mesh vertices at --surface-voxel inside the VL grid)
+// and the VL field decoded there: what the training-free methods score.
+struct SurfaceFeatures {
   std::string vl_path;
   VlDecoder vl_decoder{nullptr};
-  torch::Tensor points;
+  torch::Tensor points;    // [N,3]
+  torch::Tensor features;  // [N,D] as decoded (not normalised)
+};
+
+SurfaceFeatures surface_features(const GroundOptions& o, const SdfMap& map) {
+  SurfaceFeatures out;
+  VlField vl = ground_vl_field(o, map, &out.vl_path);
+  out.vl_decoder = vl->decoder();
+  out.points = vl_surface_points(map, vl, o.surface_voxel_m, "ground: the map '" + o.input.map + "'");
+  out.features = vl->features_no_grad(out.points);
+  return out;
+}
+
+// Training-free grounding of one query: the surface features scored
+// against the text, grouped into boxes.
+struct SimilarityRun {
+  SurfaceFeatures surface;
   FreeGroundingResult result;
 };
 
 SimilarityRun run_similarity(const GroundOptions& o, const SdfMap& map, const FreeGroundingConfig& config) {
-  SimilarityRun out;
-  VlField vl = ground_vl_field(o, map, &out.vl_path);
-  out.vl_decoder = vl->decoder();
   const synth::SemanticTable table;
-  const torch::Tensor text = table.text_embedding(o.text);
-  // Query points: the surface of the map (mesh vertices), where the VL field was mapped.
-  out.points = vl_surface_points(map, vl, o.surface_voxel_m, "ground: the map '" + o.input.map + "'");
-  out.result = ground_free(out.points, vl->features_no_grad(out.points), text, config);
+  const torch::Tensor text = table.text_embedding(o.text);  // a text without content words fails before meshing
+  SimilarityRun out;
+  out.surface = surface_features(o, map);
+  out.result = ground_free(out.surface.points, out.surface.features, text, config);
   return out;
 }
 
@@ -181,7 +194,7 @@ void run_ground_fused(const GroundOptions& o, const SdfMap& map, const FreeGroun
                       StagedFolder& staged) {
   const SimilarityRun sim = run_similarity(o, map, config);
   const NetworkRun n =  // every proposal, the VL decoder similarity loaded
-      run_network(o, map, std::numeric_limits<int>::max(), /*nms_iou=*/2.0, sim.vl_decoder);
+      run_network(o, map, std::numeric_limits<int>::max(), /*nms_iou=*/2.0, sim.surface.vl_decoder);
   Json boxes = Json::array();
   std::vector<GroundingPlotBox> drawn;
   for (const OrderedPriorBox& ob : order_by_network(n.boxes, sim.result.boxes, prior_config)) {
@@ -200,13 +213,13 @@ void run_ground_fused(const GroundOptions& o, const SdfMap& map, const FreeGroun
   Json result = {{"text", o.text},
                  {"method", "fused"},
                  {"model", n.model_path},
-                 {"vl_decoder", sim.vl_path},
+                 {"vl_decoder", sim.surface.vl_path},
                  {"boxes", boxes},
-                 {"query_points", sim.points.size(0)},
+                 {"query_points", sim.surface.points.size(0)},
                  {"map", o.input.map},
                  {"config", config.to_json()},
                  {"prior", prior_config.to_json()}};
-  write_point_outputs(o, result, sim.points, sim.result.scores, drawn, truth,
+  write_point_outputs(o, result, sim.surface.points, sim.result.scores, drawn, truth,
                       {{"ground", config.to_json()}, {"ground_prior", prior_config.to_json()}}, staged);
   if (boxes.empty()) {
     std::printf("no box for \"%s\"\n", o.text.c_str());
@@ -216,7 +229,7 @@ void run_ground_fused(const GroundOptions& o, const SdfMap& map, const FreeGroun
                 boxes[0].contains("proposal") ? boxes[0]["proposal"].dump().c_str() : "none on it");
   }
   spdlog::info("ground: {} boxes, similarity over {} surface points ordered by {} proposals -> '{}'", boxes.size(),
-               sim.points.size(0), n.answers.size(), o.out);
+               sim.surface.points.size(0), n.answers.size(), o.out);
 }
 
 // Target, relation and anchors grounded on their own by similarity, the
@@ -224,13 +237,11 @@ void run_ground_fused(const GroundOptions& o, const SdfMap& map, const FreeGroun
 void run_ground_relational(const GroundOptions& o, const SdfMap& map, const FreeGroundingConfig& config,
                            const RelationalGroundingConfig& relational, const std::optional<GroundingPlotBox>& truth,
                            StagedFolder& staged) {
-  std::string vl_path;
-  VlField vl = ground_vl_field(o, map, &vl_path);
-  const torch::Tensor points = vl_surface_points(map, vl, o.surface_voxel_m, "ground: the map '" + o.input.map + "'");
-  const torch::Tensor f = vl->features_no_grad(points);
+  const SurfaceFeatures surface = surface_features(o, map);
+  const torch::Tensor& points = surface.points;
   const synth::SemanticTable table;
   const RelationalGroundingResult r =
-      ground_relational(points, unit_rows(f), o.text,
+      ground_relational(points, unit_rows(surface.features), o.text,
                         [&](const std::string& phrase) { return table.text_embedding(phrase); }, config, relational);
   Json boxes = Json::array();
   std::vector<GroundingPlotBox> drawn;
@@ -254,7 +265,7 @@ void run_ground_relational(const GroundOptions& o, const SdfMap& map, const Free
                  {"boxes", boxes},
                  {"query_points", points.size(0)},
                  {"map", o.input.map},
-                 {"vl_decoder", vl_path},
+                 {"vl_decoder", surface.vl_path},
                  {"config", config.to_json()},
                  {"relational", relational.to_json()}};
   write_point_outputs(o, result, points, r.scores, drawn, truth,
@@ -298,7 +309,7 @@ void run_ground(const AppState& state, GroundOptions o) {
   if (o.method == "fused") return run_ground_fused(o, map, config, prior_config, truth, staged);
   if (o.method == "relational") return run_ground_relational(o, map, config, relational_config, truth, staged);
   const SimilarityRun sim = run_similarity(o, map, config);
-  const torch::Tensor& points = sim.points;
+  const torch::Tensor& points = sim.surface.points;
   const FreeGroundingResult& r = sim.result;
 
   Json boxes = Json::array();
@@ -307,7 +318,7 @@ void run_ground(const AppState& state, GroundOptions o) {
                  {"boxes", boxes},
                  {"query_points", points.size(0)},
                  {"map", o.input.map},
-                 {"vl_decoder", sim.vl_path},
+                 {"vl_decoder", sim.surface.vl_path},
                  {"config", config.to_json()}};
   result["method"] = "similarity";
   std::vector<GroundingPlotBox> drawn;
