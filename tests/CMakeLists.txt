@@ -28,7 +28,7 @@ higs_add_test_executable(test_core higs_core
     core/mesh/marching_cubes_test.cpp core/mesh/mesh_metrics_test.cpp
     core/io/image_io_test.cpp core/io/npy_io_test.cpp core/io/ply_io_test.cpp core/io/zip_check_test.cpp
     core/grid/grid_query_test.cpp core/grid/hierarchical_grid_test.cpp
-    core/map/map_file_test.cpp
+    core/map/grid_codec_test.cpp core/map/map_file_test.cpp
     core/viz/mesh_render_test.cpp core/viz/sdf_slice_test.cpp
     core/synth/lidar_test.cpp core/synth/render_test.cpp core/synth/scene_test.cpp core/synth/semantics_test.cpp
     core/data/kitti_test.cpp core/data/open_dataset_test.cpp core/data/replica_test.cpp

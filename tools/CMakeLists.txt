@@ -6,7 +6,7 @@ higs_target_sources(higs_cli
   SOURCES
     cli/common/app.cpp cli/common/dataset_input.cpp cli/common/sdf_map_input.cpp
     cli/common/trajectory_outputs.cpp cli/common/weights.cpp
-    cli/infer/cmd_eval.cpp cli/infer/cmd_export.cpp cli/infer/cmd_localize.cpp cli/infer/cmd_map.cpp
+    cli/infer/cmd_compact.cpp cli/infer/cmd_eval.cpp cli/infer/cmd_export.cpp cli/infer/cmd_localize.cpp cli/infer/cmd_map.cpp
     cli/infer/cmd_align.cpp cli/infer/cmd_ground.cpp cli/infer/cmd_mesh.cpp cli/infer/cmd_query.cpp cli/infer/cmd_render.cpp cli/infer/cmd_slam.cpp
     cli/infer/cmd_synth.cpp
     cli/train/cmd_train_decoder.cpp cli/train/cmd_train_encoder.cpp cli/train/cmd_train_grounding.cpp

@@ -10,7 +10,7 @@ higs_add_library(higs_core
     io/image_io.cpp io/npy_io.cpp io/ply_read.cpp io/ply_write.cpp io/point_table_io.cpp
     grid/grid_allocation.cpp grid/grid_query.cpp grid/grid_query_reference.cpp grid/hierarchical_grid.cpp
     grid/kernels/grid_query_cpu.cpp
-    map/map_file.cpp
+    map/grid_codec.cpp map/map_file.cpp
     viz/dataset_preview.cpp viz/mesh_render.cpp viz/mesh_render_view.cpp viz/sdf_slice.cpp
     synth/depth_noise.cpp synth/lidar.cpp synth/mesh.cpp synth/raycast.cpp synth/render.cpp
     synth/render_config.cpp synth/sdf.cpp synth/semantics.cpp synth/semantics_text.cpp synth/trajectory.cpp

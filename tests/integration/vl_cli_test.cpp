@@ -43,9 +43,11 @@ TEST(VlCli, MapWritesTheVlFieldAndItsMetricsAndSemanticsOffSkipsIt) {
   EXPECT_EQ(m["vl"]["grid_bytes"].get<int64_t>(), raw.submaps[0].grids.at("vl")->total_memory_bytes());
 
   r = test::run_command(test::bin("higs_infer") + " --quiet map --dataset synth:4:8 --out " + dir +
-                        "/off --epochs 2 --semantics off" + kSmallRoom);
+                        "/off --epochs 2 --semantics off --storage compact" + kSmallRoom);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_FALSE(load_json_file(dir + "/off/metrics.json").contains("vl"));
+  const Json off = load_json_file(dir + "/off/metrics.json");
+  EXPECT_FALSE(off.contains("vl"));
+  EXPECT_EQ(off["map_storage"], "compact");
   EXPECT_FALSE(load_map(dir + "/off/map.higs").submaps[0].grids.count("vl"));
   // Grounding needs the VL field: a clear error on the SDF-only map.
   r = test::run_command(test::bin("higs_infer") + " --quiet ground --map " + dir + "/off/map.higs --text chair --out " +
@@ -69,11 +71,14 @@ TEST(VlCli, GroundFindsTheUniquelyNamedObject) {
                              "/map --epochs 10 --set synth.render.width=160 --set synth.render.height=120"
                              " --set map.mesh_voxel_m=0.05 --set map.metrics.num_samples=20000");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  r = test::run_command(test::bin("higs_infer") + " --quiet ground --map " + dir + "/map/map.higs --text \"the teal ball\"" +
-                        " --out " + dir + "/g --truth " + std::to_string(ball.min.x()) + " " +
-                        std::to_string(ball.min.y()) + " " + std::to_string(ball.min.z()) + " " +
-                        std::to_string(ball.max.x()) + " " + std::to_string(ball.max.y()) + " " +
-                        std::to_string(ball.max.z()));
+  const auto ground_ball = [&](const std::string& map, const std::string& out) {
+    return test::run_command(test::bin("higs_infer") + " --quiet ground --map " + map + " --text \"the teal ball\"" +
+                             " --out " + out + " --truth " + std::to_string(ball.min.x()) + " " +
+                             std::to_string(ball.min.y()) + " " + std::to_string(ball.min.z()) + " " +
+                             std::to_string(ball.max.x()) + " " + std::to_string(ball.max.y()) + " " +
+                             std::to_string(ball.max.z()));
+  };
+  r = ground_ball(dir + "/map/map.higs", dir + "/g");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir + "/g/ground.png"));
   const Json b = load_json_file(dir + "/g/boxes.json");
@@ -82,6 +87,24 @@ TEST(VlCli, GroundFindsTheUniquelyNamedObject) {
   ASSERT_FALSE(b["boxes"].empty());
   EXPECT_GT(b["top1_iou"].get<double>(), 0.25) << b.dump(1);
   EXPECT_GT(b["boxes"][0]["score"].get<double>(), 0.8);
+
+  // The same map in compact storage: a few times smaller, and ground reads it
+  // like any map and finds the ball again.
+  r = test::run_command(test::bin("higs_infer") + " --quiet compact --map " + dir + "/map/map.higs --out " + dir +
+                        "/compact.higs");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json c = load_json_file(dir + "/compact.higs.config.json")["compact"];
+  EXPECT_EQ(c["storage"], "compact");
+  EXPECT_EQ(c["bytes_out"].get<int64_t>(), int64_t(std::filesystem::file_size(dir + "/compact.higs")));
+  EXPECT_LT(3 * c["bytes_out"].get<int64_t>(), c["bytes_in"].get<int64_t>()) << c.dump(1);
+  for (const auto& g : c["grids"]) EXPECT_GE(g["max_rounding"].get<double>(), 0.0);
+  r = ground_ball(dir + "/compact.higs", dir + "/gc");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_GT(load_json_file(dir + "/gc/boxes.json")["top1_iou"].get<double>(), 0.25);
+  // An output that is the input is refused before any work.
+  r = test::run_command(test::bin("higs_infer") + " --quiet compact --map " + dir + "/compact.higs --out " + dir +
+                        "/compact.higs");
+  EXPECT_EQ(r.exit_code, 1);
 }
 
 }  // namespace

@@ -15,20 +15,26 @@
 // Memory per room: with SDF = SDF + VL grids (features and index tensors);
 // without SDF = VL grid; similarity = SDF + VL grids (the SDF gives the
 // surface it queries) + its query points (5 cm mesh vertices, 3 float32
-// each); raw cloud = its voxels x (3 + 768) float32. Time: ms per query on the threads
-// given (scene encoding shared by a room's queries included).
+// each); raw cloud = its voxels x (3 + 768) float32; the ", compact" rows
+// run on the maps written with compact storage and read back (8-bit
+// features, occupancy bits; map_file.h), their memory the whole compact
+// file (SDF, VL and observed grids). Time: ms per query on the threads given
+// (scene encoding shared by a room's queries included).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <unistd.h>
 
 #include "bench_util.h"
 #include "cli/common/weights.h"
 #include "core/base/clock.h"
 #include "core/base/error.h"
 #include "core/base/unit_rows.h"
+#include "core/map/map_file.h"
 #include "core/synth/referring.h"
 #include "core/synth/semantics.h"
 #include "models/grounding/free_grounding.h"
@@ -75,6 +81,63 @@ std::vector<RoomSurface> room_surfaces(const std::vector<higs::GroundingRoom>& r
     s.seconds = seconds_since(t0);
     out.push_back(std::move(s));
   }
+  return out;
+}
+
+// The rooms' maps passed through compact storage (map_file.h's
+// MapStorage::compact): each written as a .higs file and read back, the way
+// a compact map reaches its user, and made the rooms' network input again.
+// File MB per room in both storages; how far the fields moved at the rooms'
+// surface points: |SDF change| (mean, max) and the cosine of the decoded VL
+// features to the exact map's (mean, minimum).
+struct CompactRooms {
+  std::vector<higs::GroundingRoom> rooms;
+  double exact_file_mb = 0, compact_file_mb = 0;
+  double sdf_mean_abs_m = 0, sdf_max_abs_m = 0, vl_mean_cos = 0, vl_min_cos = 1;
+  higs::Json to_json() const {
+    return {{"exact_file_mb_per_room", exact_file_mb}, {"compact_file_mb_per_room", compact_file_mb},
+            {"sdf_mean_abs_change_m", sdf_mean_abs_m},  {"sdf_max_abs_change_m", sdf_max_abs_m},
+            {"vl_mean_cos_to_exact", vl_mean_cos},      {"vl_min_cos_to_exact", vl_min_cos}};
+  }
+};
+
+CompactRooms compact_rooms(const std::vector<higs::GroundingRoom>& rooms, const std::vector<RoomSurface>& surfaces,
+                           const higs::RoomMappers& mappers) {
+  using namespace higs;
+  namespace fs = std::filesystem;
+  torch::NoGradGuard no_grad;
+  const fs::path dir = fs::temp_directory_path() / ("higs_bench_compact_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string exact_path = (dir / "exact.higs").string(), compact_path = (dir / "compact.higs").string();
+  CompactRooms out;
+  double sdf_sum = 0, cos_sum = 0;
+  int64_t points = 0;
+  const double nr = double(rooms.size());
+  for (size_t r = 0; r < rooms.size(); ++r) {
+    const GroundingRoom& room = rooms[r];
+    save_sdf_map(exact_path, room.map);
+    save_sdf_map(compact_path, room.map, MapStorage::compact);
+    out.exact_file_mb += double(fs::file_size(exact_path)) / 1e6 / nr;
+    out.compact_file_mb += double(fs::file_size(compact_path)) / 1e6 / nr;
+    GroundingRoom c = room;
+    set_grounding_room_map(c, load_sdf_map(compact_path, mappers.decoder),
+                           "compact room " + std::to_string(room.seed));
+    const torch::Tensor& p = surfaces[r].points;
+    SdfField exact_field = room.map.submaps[0].field, compact_field = c.map.submaps[0].field;
+    const torch::Tensor d = (compact_field->sdf_no_grad(p) - exact_field->sdf_no_grad(p)).abs();
+    VlField vl(c.map.submaps[0].vl, mappers.vl_decoder);
+    vl->eval();
+    const torch::Tensor cos = torch::cosine_similarity(vl->features_no_grad(p), surfaces[r].features, 1);
+    sdf_sum += d.sum().item<double>();
+    cos_sum += cos.sum().item<double>();
+    points += p.size(0);
+    out.sdf_max_abs_m = std::max(out.sdf_max_abs_m, d.max().item<double>());
+    out.vl_min_cos = std::min(out.vl_min_cos, cos.min().item<double>());
+    out.rooms.push_back(std::move(c));
+  }
+  fs::remove_all(dir);
+  out.sdf_mean_abs_m = points ? sdf_sum / double(points) : 0.0;
+  out.vl_mean_cos = points ? cos_sum / double(points) : 0.0;
   return out;
 }
 
@@ -251,9 +314,14 @@ int main(int argc, char** argv) {
         FreeGroundingConfig::from_json(relational_json.value("ground", Json::object()), "ground");
     const RelationalGroundingConfig relational_config =
         RelationalGroundingConfig::from_json(relational_json.value("ground_relational", Json::object()), "ground_relational");
-    RelationalDiagnostics relational_diag;
+    RelationalDiagnostics relational_diag, compact_diag;
     GroundingEvaluation relational =
         relational_grounding(rooms, surfaces, relational_grouping, relational_config, &relational_diag);
+    // The same methods on the maps read back from compact storage.
+    const CompactRooms compact = compact_rooms(rooms, surfaces, mappers);
+    const std::vector<RoomSurface> compact_surfaces = room_surfaces(compact.rooms, mappers.vl_decoder);
+    GroundingEvaluation relational_compact = relational_grounding(compact.rooms, compact_surfaces, relational_grouping,
+                                                                  relational_config, &compact_diag);
     for (const auto& [name, path, mb] :
          {std::tuple<std::string, std::string, double>{"network w/ SDF", model.empty() ? cli::default_weights_path("grounding.pt") : model, sdf_vl_mb / nr},
           {"network w/o SDF", model_no_sdf.empty() ? cli::default_weights_path("grounding_no_sdf.pt") : model_no_sdf, vl_mb / nr}}) {
@@ -265,9 +333,12 @@ int main(int argc, char** argv) {
       GroundingEvaluation fused = evaluate_grounding(net, rooms, 16, mappers.vl_decoder, &prior);
       fused.ms_per_query += free_ms;
       rows.push_back({name + " + sim.", std::move(fused), sdf_vl_mb / nr + points_mb});
+      rows.push_back({name + ", compact", evaluate_grounding(net, compact.rooms, 16, mappers.vl_decoder),
+                      compact.compact_file_mb});
     }
     rows.push_back({"similarity (free)", std::move(free), sdf_vl_mb / nr + points_mb});
     rows.push_back({"similarity + relations", std::move(relational), sdf_vl_mb / nr + points_mb});
+    rows.push_back({"relational, compact", std::move(relational_compact), compact.compact_file_mb + points_mb});
     std::string cloud_path = model_cloud;
     if (!training_free_only && cloud_path.empty()) {
       try {
@@ -299,6 +370,9 @@ int main(int argc, char** argv) {
                   r.e.all.mean_iou(), r.mb, r.e.ms_per_query);
       results[r.name] = r.e.to_json();
       results[r.name]["mb_per_room"] = r.mb;
+      Json ious = Json::array();  // per utterance, for paired comparisons of rows
+      for (double v : r.e.answer_iou) ious.push_back(std::round(v * 1e4) / 1e4);
+      results[r.name]["answer_iou"] = ious;
     }
     // Where the networks lose: the right object (peak vertex on the target),
     // the chosen proposal's box from the head, from its mask on the lattice
@@ -334,6 +408,12 @@ int main(int argc, char** argv) {
                 "%.3f / %.3f; anchors found %.3f / %.3f (%d anchors)\n",
                 rd.applied, utterances, rd.candidates.acc25(), rd.candidates.acc50(), rd.anchors.acc25(),
                 rd.anchors.acc50(), rd.anchors.n);
+    std::printf("\nmap storage: exact %.3f MB/room as a file (%.3f in grid tensors), compact %.3f MB/room "
+                "(x%.2f smaller); at the surface points the compact maps' SDF moved by %.2f / %.2f mm (mean / max) "
+                "and their VL features have cosine %.4f / %.4f (mean / min) to the exact maps'\n",
+                compact.exact_file_mb, sdf_vl_mb / nr, compact.compact_file_mb,
+                compact.compact_file_mb > 0 ? compact.exact_file_mb / compact.compact_file_mb : 0.0,
+                1e3 * compact.sdf_mean_abs_m, 1e3 * compact.sdf_max_abs_m, compact.vl_mean_cos, compact.vl_min_cos);
     // The utterances whose target the map saw: what the methods do where an
     // answer is possible at all.
     const int n_seen = int(std::count(seen.begin(), seen.end(), true));
@@ -375,6 +455,7 @@ int main(int argc, char** argv) {
                                        {"seeds", seeds},
                                        {"utterances", utterances},
                                        {"relational_diagnostics", relational_diag.to_json()},
+                                       {"map_storage", compact.to_json()},
                                        {"utterances_with_seen_target", n_seen},
                                        {"utterances_with_target_vertex", with_vertex},
                                        {"relational_config", {{"ground", relational_grouping.to_json()},

@@ -12,7 +12,9 @@
 // --method relational does; "all" leaves those out). Top-1 box IoU with the
 // ground-truth box >= 0.25 / 0.5 gives Acc@25 / Acc@50. Memory: raw =
 // points x (3 + 768) float32; ours = SDF + VL grids (features and index
-// tensors) + the query points (3 float32 each). Each room is also mapped
+// tensors) + the query points (3 float32 each); "ours, compact" decodes the
+// map written with compact storage and read back (map_file.h), its memory
+// the whole compact file + the query points. Each room is also mapped
 // SDF-only (--semantics off) on the same frames, so the cost of the joint
 // VL mapping is measured in the same run.
 #include <ATen/CPUGeneratorImpl.h>
@@ -21,9 +23,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <unistd.h>
 
 #include "bench_util.h"
 #include "cli/common/weights.h"
+#include "core/map/map_file.h"
 #include "core/base/unit_rows.h"
 #include "core/data/synth_dataset.h"
 #include "models/grounding/free_grounding.h"
@@ -105,8 +109,10 @@ int main(int argc, char** argv) {
     const FreeGroundingConfig gc;
     const TextEmbedder embed = [&](const std::string& phrase) { return table.text_embedding(phrase); };
     std::map<std::string, std::map<std::string, higs::GroundingTally>> tally;  // input -> type -> tally
-    double raw_mb = 0, ours_mb = 0, joint_s = 0, sdf_only_s = 0;
+    double raw_mb = 0, ours_mb = 0, compact_mb = 0, joint_s = 0, sdf_only_s = 0;
     Json rooms = Json::array();
+    const std::string compact_path =
+        (std::filesystem::temp_directory_path() / ("higs_bench_free_" + std::to_string(::getpid()) + ".higs")).string();
     for (uint64_t seed : seeds) {
       SynthDatasetConfig sc;
       sc.seed = seed;
@@ -141,22 +147,34 @@ int main(int argc, char** argv) {
       // Points in unallocated VL cells know nothing: zero features (score 0).
       const auto our_features =
           vl->features_no_grad(raw_points) * vl->observed(raw_points).unsqueeze(1).to(torch::kFloat32);
+      save_sdf_map(compact_path, r.map, MapStorage::compact);
+      const SdfMap compact_map = load_sdf_map(compact_path, r.mapping.field->decoder());  // no-ed: the map's own
+      VlField compact_vl(compact_map.submaps[0].vl, r.mapping.vl_decoder);
+      const auto compact_features = compact_vl->features_no_grad(raw_points) *
+                                    compact_vl->observed(raw_points).unsqueeze(1).to(torch::kFloat32);
       const double raw_bytes = double(raw_points.size(0)) * double(3 + raw_features.size(1)) * 4;
-      const double our_bytes = double(r.map.grid_bytes() + r.map.vl_grid_bytes() + raw_points.size(0) * 3 * 4);
+      const double query_bytes = double(raw_points.size(0) * 3 * 4);
+      const double our_bytes = double(r.map.grid_bytes() + r.map.vl_grid_bytes()) + query_bytes;
+      const double compact_bytes = double(std::filesystem::file_size(compact_path)) + query_bytes;
+      std::filesystem::remove(compact_path);
       raw_mb += raw_bytes / 1e6;
       ours_mb += our_bytes / 1e6;
+      compact_mb += compact_bytes / 1e6;
       std::map<int, const ObjectBox*> boxes;
       for (const auto& o : ds.ground_truth()->objects) boxes[o.instance_id] = &o;
       const auto queries = room_queries(ds);
       // Unit features once per input; one matrix-vector product per query.
-      const torch::Tensor raw_unit = unit_rows(raw_features), our_unit = unit_rows(our_features);
+      const torch::Tensor raw_unit = unit_rows(raw_features), our_unit = unit_rows(our_features),
+                          compact_unit = unit_rows(compact_features);
       std::map<std::string, std::map<std::string, higs::GroundingTally>> room_tally;
       Json per_query = Json::array();
       for (const auto& q : queries) {
         Json record = {{"text", q.text}, {"type", q.type}, {"target", q.target}};
         const torch::Tensor text = table.text_embedding(q.text);
         const ObjectBox& gt = *boxes.at(q.target);
-        for (const auto& [input, f] : {std::pair<std::string, torch::Tensor>{"raw", raw_unit}, {"ours", our_unit}}) {
+        for (const auto& [input, f] : {std::pair<std::string, torch::Tensor>{"raw", raw_unit},
+                                       {"ours", our_unit},
+                                       {"ours, compact", compact_unit}}) {
           const torch::Tensor scores = f.matmul(text / text.norm());
           const FreeGroundingResult g = ground_scored(raw_points, scores, gc);
           if (q.type == "category+colour") {
@@ -195,6 +213,7 @@ int main(int argc, char** argv) {
                        {"query_points", raw_points.size(0)},
                        {"raw_mb", raw_bytes / 1e6},
                        {"ours_mb", our_bytes / 1e6},
+                       {"ours_compact_mb", compact_bytes / 1e6},
                        {"joint_mapping_s", map_s},
                        {"sdf_only_mapping_s", sdf_s},
                        {"vl_mean_cos_sim", r.metrics["vl"]["mean_cos_sim"]},
@@ -208,17 +227,19 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
     const double nr = double(seeds.size());
-    std::printf("\n%-6s %-17s %8s %8s %8s %10s\n", "input", "queries", "n", "Acc@25", "Acc@50", "MB/room");
+    std::printf("\n%-13s %-19s %6s %8s %8s %10s\n", "input", "queries", "n", "Acc@25", "Acc@50", "MB/room");
     Json results;
-    for (const char* input : {"raw", "ours"}) {
+    const std::map<std::string, double> input_mb = {{"raw", raw_mb}, {"ours", ours_mb}, {"ours, compact", compact_mb}};
+    for (const char* input : {"raw", "ours", "ours, compact"}) {
       for (const char* type : {"category", "category+colour", "spatial", "all", "spatial, relational"}) {
         const higs::GroundingTally& t = tally[input][type];
-        std::printf("%-6s %-17s %8d %8.3f %8.3f %10.2f\n", input, type, t.n, t.acc25(),
-                    t.acc50(), (std::string(input) == "raw" ? raw_mb : ours_mb) / nr);
+        std::printf("%-13s %-19s %6d %8.3f %8.3f %10.2f\n", input, type, t.n, t.acc25(), t.acc50(),
+                    input_mb.at(input) / nr);
         results[input][type] = t.to_json();
       }
     }
-    std::printf("memory ratio ours / raw: 1/%.1f\n", raw_mb / ours_mb);
+    std::printf("memory ratio ours / raw: 1/%.1f; compact file / raw: 1/%.1f\n", raw_mb / ours_mb,
+                raw_mb / compact_mb);
     std::printf("mapping time per room: joint SDF + VL %.1f s, SDF only %.1f s (ratio %.2f)\n", joint_s / nr,
                 sdf_only_s / nr, joint_s / sdf_only_s);
     if (!bo.json_file.empty()) {
@@ -233,6 +254,7 @@ int main(int argc, char** argv) {
                                        {"results", results},
                                        {"raw_mb_per_room", raw_mb / nr},
                                        {"ours_mb_per_room", ours_mb / nr},
+                                       {"ours_compact_mb_per_room", compact_mb / nr},
                                        {"joint_mapping_s_per_room", joint_s / nr},
                                        {"sdf_only_mapping_s_per_room", sdf_only_s / nr},
                                        {"rooms", rooms}});

@@ -139,17 +139,26 @@ def main():
         p = s.write(f"trunc_{frac}.higs", good[: int(len(good) * frac)])
         s.case("map file", f"truncated to {frac:.0%}", q + ["mesh", "--map", p, "--out", s.path("m.ply")])
     # Flipped maps are queried at every vertex of the map's mesh, so that a
-    # flip in the features near the surface changes the answer.
-    subprocess.run([infer, "--quiet", "query", "--map", m, "--points", mesh, "--no-gradient", "--out",
-                    s.path("q_ref.csv")], capture_output=True, check=True)
-    reference = open(s.path("q_ref.csv")).read()
-    for k in range(24):
-        b = bytearray(good)
-        b[(k * 7919 + 13) % len(b)] ^= 1 << (k % 8)
-        p = s.write(f"flip_{k}.higs", bytes(b))
-        s.case("map file", f"bit flip {k}", q + ["query", "--map", p, "--points", mesh, "--no-gradient", "--out",
-                                                 s.path("q.csv")], expect="error or same",
-               check=lambda: open(s.path("q.csv")).read() == reference)
+    # flip in the features near the surface changes the answer; the same for
+    # the map in compact storage (8-bit features, occupancy bits).
+    def bit_flips(label, path, flips, stride, offset):
+        data = open(path, "rb").read()
+        ref = s.path(f"{label}_ref.csv")
+        subprocess.run([infer, "--quiet", "query", "--map", path, "--points", mesh, "--no-gradient", "--out", ref],
+                       capture_output=True, check=True)
+        reference = open(ref).read()
+        for k in range(flips):
+            b = bytearray(data)
+            b[(k * stride + offset) % len(b)] ^= 1 << (k % 8)
+            p = s.write(f"{label}_flip_{k}.higs", bytes(b))
+            s.case("map file", f"{label} bit flip {k}", q + ["query", "--map", p, "--points", mesh, "--no-gradient",
+                                                             "--out", s.path("q.csv")], expect="error or same",
+                   check=lambda: open(s.path("q.csv")).read() == reference)
+
+    bit_flips("exact", m, 24, 7919, 13)
+    cm = s.path("compact.higs")
+    subprocess.run([infer, "--quiet", "compact", "--map", m, "--out", cm], capture_output=True, check=True)
+    bit_flips("compact", cm, 12, 7907, 29)
     s.case("map file", "a PLY as map", q + ["mesh", "--map", mesh, "--out", s.path("m.ply")])
     s.case("map file", "a folder as map", q + ["mesh", "--map", s.path("run"), "--out", s.path("m.ply")])
     s.case("map file", "missing map", q + ["mesh", "--map", s.path("none.higs"), "--out", s.path("m.ply")])
@@ -248,6 +257,7 @@ def main():
     s.case("outputs", "query --out = --points", q + ["query", "--map", m, "--points", s.path("pts.txt"), "--out",
                                                      s.path("pts.txt")], watch=[s.path("pts.txt")])
     s.case("outputs", "export --out = --map", q + ["export", "--map", m, "--out", m], watch=[m])
+    s.case("outputs", "compact --out = --map", q + ["compact", "--map", m, "--out", m], watch=[m])
     s.case("outputs", "align --out = --map", q + ["align", "--map", m, "--out", m], watch=[m])
     s.case("outputs", "eval --out = --gt", q + ["eval", "--mesh", gt, "--gt", gt, "--out", gt], watch=[gt])
     s.write("file", "x")

@@ -10,6 +10,7 @@
 #include "core/base/fnv_hash.h"
 #include "core/base/version.h"
 #include "core/io/zip_check.h"
+#include "core/map/grid_codec.h"
 
 namespace higs {
 namespace {
@@ -72,11 +73,40 @@ std::string tensor_checksum(const torch::Tensor& t) {
 HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& meta,
                          const std::string& where, torch::Device device);
 
+// Level l of a grid as compact storage writes it: codes, range and (sparse)
+// occupancy bits, the rows in vertex order.
+template <typename Write>
+void write_compact_level(const HierarchicalGrid& grid, int l, const std::string& prefix, Write&& write) {
+  torch::Tensor rows = grid->level_features(l).detach().to(torch::kCPU);
+  if (grid->spec().levels[l].sparse) {
+    const torch::Tensor index = grid->level_index(l).to(torch::kCPU).contiguous();
+    const torch::Tensor order = rows_in_vertex_order(index);
+    TORCH_CHECK(order.size(0) == rows.size(0), prefix, ": ", rows.size(0), " feature rows but ", order.size(0),
+                " vertices refer to one; compact storage keeps the rows of vertices only");
+    rows = rows.index_select(0, order);
+    write(prefix + ".occupancy", pack_occupancy(index), true);
+  }
+  const QuantizedRows q = quantize_rows(rows);
+  write(prefix + ".codes", q.codes, false);
+  write(prefix + ".range", q.range, false);
+}
+
 }  // namespace
 
-void save_map(const std::string& path, const HigsMap& map) {
+const char* map_storage_name(MapStorage storage) {
+  return storage == MapStorage::compact ? "compact" : "exact";
+}
+
+MapStorage map_storage_from_name(const std::string& name, const std::string& what) {
+  if (name == "exact") return MapStorage::exact;
+  if (name == "compact") return MapStorage::compact;
+  throw Error(what + " must be \"exact\" or \"compact\", not \"" + name + "\"");
+}
+
+void save_map(const std::string& path, const HigsMap& map, MapStorage storage) {
   Json meta = {{"format", kFormatName},
                {"format_version", kMapFormatVersion},
+               {"storage", map_storage_name(storage)},
                {"created", {{"by", std::string("higs ") + version() + " (" + git_hash() + ")"},
                             {"utc", utc_now()}}},
                {"info", map.info}};
@@ -94,6 +124,11 @@ void save_map(const std::string& path, const HigsMap& map) {
       TORCH_CHECK(!grid.is_empty(), "save_map: grid '", name, "' of submap ", s, " is empty");
       grids[name] = grid->spec().to_json();
       for (int l = 0; l < grid->num_levels(); ++l) {
+        if (storage == MapStorage::compact) {
+          const std::string key = tensor_key(s, name, l, "features");
+          write_compact_level(grid, l, key.substr(0, key.size() - std::string(".features").size()), write);
+          continue;
+        }
         write(tensor_key(s, name, l, "features"), grid->level_features(l).detach().to(torch::kCPU).contiguous(),
               false);
         if (grid->spec().levels[l].sparse) {
@@ -138,7 +173,7 @@ HigsMap load_map(const std::string& path, torch::Device device) {
   }
   if (meta.value("format", std::string()) != kFormatName) throw Error(where + " is not a .higs map");
   const int version = meta.value("format_version", -1);
-  if (version != kMapFormatVersion && version != 1) {
+  if (version < 1 || version > kMapFormatVersion) {
     throw Error(where + " has format version " + std::to_string(version) + "; this build reads versions 1 to " +
                 std::to_string(kMapFormatVersion));
   }
@@ -172,6 +207,12 @@ HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& me
       throw Error(where + ": tensor '" + key + "' does not match its checksum (the file is corrupt)");
     }
   };
+  // Version 3 names its storage; older maps are exact.
+  const std::string storage_name = meta.value("storage", std::string("exact"));
+  if (storage_name != "exact" && storage_name != "compact") {
+    throw Error(where + " has an unknown storage \"" + storage_name + "\"");
+  }
+  const bool compact = storage_name == "compact";
   HigsMap map;
   map.info = meta.value("info", Json::object());
   for (const auto& d : meta.value("decoders", Json::array())) {
@@ -187,12 +228,30 @@ HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& me
       HierarchicalGrid grid(spec, GridInitConfig{"zeros", 0.0, "zeros", 0.0});
       for (int l = 0; l < spec.num_levels(); ++l) {
         torch::Tensor features, index;
+        auto read = [&](const char* what, torch::Tensor& t, bool is_buffer) {
+          archive.read(tensor_key(s, name, l, what), t, is_buffer);
+          verify(tensor_key(s, name, l, what), t);
+        };
         try {
-          archive.read(tensor_key(s, name, l, "features"), features);
-          verify(tensor_key(s, name, l, "features"), features);
-          if (spec.levels[l].sparse) {
-            archive.read(tensor_key(s, name, l, "index"), index, true);
-            verify(tensor_key(s, name, l, "index"), index);
+          if (compact) {
+            QuantizedRows q;
+            read("codes", q.codes, false);
+            read("range", q.range, false);
+            features = dequantize_rows(q);
+            if (spec.levels[l].sparse) {
+              torch::Tensor bits;
+              read("occupancy", bits, true);
+              index = index_from_occupancy(bits, spec.resolution(l));
+              const int64_t vertices = index.ge(0).sum().item<int64_t>();
+              if (vertices != features.size(0)) {
+                throw Error(sub_where + " grid '" + name + "' level " + std::to_string(l) + ": " +
+                            std::to_string(vertices) + " occupied vertices but " +
+                            std::to_string(features.size(0)) + " feature rows");
+              }
+            }
+          } else {
+            read("features", features, false);
+            if (spec.levels[l].sparse) read("index", index, true);
           }
           const int64_t non_finite =
               features.is_floating_point() ? features.numel() - torch::isfinite(features).sum().item<int64_t>() : 0;

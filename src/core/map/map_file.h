@@ -5,6 +5,11 @@
 //   "meta"                          string: the JSON record below
 //   "s<i>.<grid>.l<l>.features"     F_l of grid <grid> of submap i
 //   "s<i>.<grid>.l<l>.index"        Q_l (sparse levels only)
+// or, in a compact map (MapStorage::compact, core/map/grid_codec.h):
+//   "s<i>.<grid>.l<l>.codes"        uint8 [N_l, d_l] 8-bit feature codes
+//   "s<i>.<grid>.l<l>.range"        float32 [2, d_l] per column lo and step
+//   "s<i>.<grid>.l<l>.occupancy"    uint8 occupancy bits of Q_l (sparse levels;
+//                                   the rows are stored in vertex order)
 // JSON record:
 //   {"format": "higs-map", "format_version": 1,
 //    "created": {"by": "higs 0.1.0 (hash)", "utc": "..."},
@@ -12,6 +17,7 @@
 //                 "grids": {"<grid>": <GridSpec JSON>, ...}}, ...],
 //    "decoders": [{"name": "sdf", "content_hash": "fnv1a64:..."}, ...],
 //    "checksums": {"<archive key>": "fnv1a64:...", ...},   (version 2)
+//    "storage": "exact" | "compact",                        (version 3)
 //    "info": {...free-form...}}
 // Writes go to a temporary file that is renamed into place, so a crash never
 // leaves a half-written map. Loading checks the archive's CRC-32 of every
@@ -31,7 +37,20 @@
 
 namespace higs {
 
-constexpr int kMapFormatVersion = 2;  // 2: per-tensor checksums (1 is still read)
+constexpr int kMapFormatVersion = 3;  // 2: per-tensor checksums; 3: storage (1 and 2 are still read)
+
+// How save_map stores the grids. exact: the features as they are (float32)
+// and the int32 lookup tensors; loading gives back the same tensors bit for
+// bit. compact: 8-bit features and occupancy bits (grid_codec.h), about a
+// quarter of the bytes; loaded features are float32 within half a step of
+// their column (step = the column's range / 255) and a sparse level's rows
+// come back in vertex order (the same field; every query is unchanged up to
+// that rounding). Meant for storing and sending finished maps; mapping
+// further from a compact map starts from the rounded features.
+enum class MapStorage { exact, compact };
+const char* map_storage_name(MapStorage storage);
+// "exact" or "compact"; throws higs::Error naming `what` otherwise.
+MapStorage map_storage_from_name(const std::string& name, const std::string& what = "map storage");
 
 struct DecoderRef {
   std::string name;          // e.g. "sdf", "vl"
@@ -51,7 +70,7 @@ struct HigsMap {
 };
 
 // Saves atomically. Throws higs::Error naming the file on IO failure.
-void save_map(const std::string& path, const HigsMap& map);
+void save_map(const std::string& path, const HigsMap& map, MapStorage storage = MapStorage::exact);
 
 // Loads and validates; grids are created on `device`. Throws higs::Error
 // naming the file for a wrong format or version, a truncated/corrupt archive

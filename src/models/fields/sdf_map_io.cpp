@@ -56,7 +56,7 @@ bool SdfMap::has_vl() const {
   return false;
 }
 
-void save_sdf_map(const std::string& path, const SdfMap& map) {
+void save_sdf_map(const std::string& path, const SdfMap& map, MapStorage storage) {
   if (map.submaps.empty()) throw Error("save_sdf_map: no SDF field to save to '" + path + "'");
   HigsMap out;
   for (const auto& sm : map.submaps) {
@@ -78,7 +78,7 @@ void save_sdf_map(const std::string& path, const SdfMap& map) {
     out.decoders.push_back({"vl", map.vl_decoder_hash});
   }
   out.info = map.info;
-  save_map(path, out);
+  save_map(path, out, storage);
 }
 
 SdfMap load_sdf_map(const std::string& path, SdfDecoder decoder, bool allow_other_decoder,

@@ -19,6 +19,7 @@
 
 #include "core/base/config.h"
 #include "core/grid/hierarchical_grid.h"
+#include "core/map/map_file.h"
 #include "models/fields/fused_sdf_field.h"
 #include "models/fields/sdf_field.h"
 #include "models/fields/vl_field.h"
@@ -55,7 +56,9 @@ struct SdfMap {
   bool has_vl() const;
 };
 
-void save_sdf_map(const std::string& path, const SdfMap& map);
+// storage: map_file.h's MapStorage (exact by default; compact for
+// finished maps, about a quarter of the bytes).
+void save_sdf_map(const std::string& path, const SdfMap& map, MapStorage storage = MapStorage::exact);
 
 // Throws higs::Error naming the file when a submap has no "sdf" grid, or when
 // `decoder` is not the decoder the map names (unless allow_other_decoder).

@@ -89,11 +89,7 @@ void mapped_room_scene(GroundingRoom& room, const SynthDataset& ds, const SynthD
     if (!path.empty()) save_sdf_map(path, map);
     room.mapping_s = seconds_since(t0);
   }
-  room.scene = grounding_scene_from_map(map, where);
-  SdfField field = map.submaps[0].field;
-  room.scene.surface = project_to_surface(field, room.scene.coords, room.scene.voxel_m);
-  room.map_bytes = map.grid_bytes() + map.vl_grid_bytes();
-  room.map = std::move(map);
+  set_grounding_room_map(room, std::move(map), where);
 }
 
 // The raw lifted cloud of a room (GroundingRoomInput "cloud").
@@ -139,6 +135,14 @@ void GroundingRoomInput::validate(const std::string& path) const {
                  "must be > 0", cloud_voxel_m);
   config_require(cloud_points_per_mask > 0, config_key_path(path, "cloud_points_per_mask"), "must be > 0",
                  cloud_points_per_mask);
+}
+
+void set_grounding_room_map(GroundingRoom& room, SdfMap map, const std::string& where) {
+  room.scene = grounding_scene_from_map(map, where);
+  SdfField field = map.submaps[0].field;
+  room.scene.surface = project_to_surface(field, room.scene.coords, room.scene.voxel_m);
+  room.map_bytes = map.grid_bytes() + map.vl_grid_bytes();
+  room.map = std::move(map);
 }
 
 std::string default_grounding_cache_dir() {

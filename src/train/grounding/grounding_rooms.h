@@ -71,6 +71,12 @@ struct GroundingRoomInput {
   void validate(const std::string& path) const;  // throws higs::Error
 };
 
+// Makes `map` the room's map and its fine level the room's network input
+// (scene, surface projections, map_bytes); objects, vertex masks and
+// utterances stay (the vertices come in row-major lattice order, so a map of
+// the same lattice, e.g. read back from compact storage, keeps the masks).
+void set_grounding_room_map(GroundingRoom& room, SdfMap map, const std::string& where);
+
 // The default cache folder: $HIGS_CACHE_DIR/grounding_rooms, else
 // ~/.cache/higs/grounding_rooms, else .higs-cache/grounding_rooms.
 std::string default_grounding_cache_dir();

@@ -81,6 +81,78 @@ TEST(MapFile, RoundTripKeepsEverything) {
   check_decoder_hash(back, "sdf", *map.submaps[0].grids.at("sdf"), path);
 }
 
+TEST(MapFile, CompactStorageKeepsEveryQueryWithinItsRounding) {
+  const std::string dir = test::temp_dir("map_compact");
+  const HigsMap map = sample_map();
+  save_map(dir + "/exact.higs", map);
+  save_map(dir + "/compact.higs", map, MapStorage::compact);
+  const HigsMap back = load_map(dir + "/compact.higs");
+  EXPECT_LT(fs::file_size(dir + "/compact.higs"), fs::file_size(dir + "/exact.higs"));
+  ASSERT_EQ(back.submaps.size(), 1u);
+  EXPECT_TRUE(back.submaps[0].T_world_submap.isApprox(map.submaps[0].T_world_submap));
+  EXPECT_EQ(back.info["scene"], "unit-test");
+  EXPECT_EQ(back.decoders[0].content_hash, map.decoders[0].content_hash);
+  torch::manual_seed(4);
+  const torch::Tensor pts = torch::rand({256, 3}) * torch::tensor({2.0f, 1.5f, 1.0f});
+  for (const auto& [name, grid] : map.submaps[0].grids) {
+    const HierarchicalGrid& other = back.submaps[0].grids.at(name);
+    EXPECT_EQ(other->spec(), grid->spec());
+    std::vector<torch::Tensor> half_steps;
+    for (int l = 0; l < grid->num_levels(); ++l) {
+      EXPECT_EQ(other->num_feature_rows(l), grid->num_feature_rows(l)) << name << l;
+      if (grid->spec().levels[l].sparse) {
+        EXPECT_TRUE(torch::equal(other->level_index(l).ge(0), grid->level_index(l).ge(0))) << name << l;
+      }
+      // A query is a convex combination of vertex features: it moves by at
+      // most what one vertex's feature does.
+      const torch::Tensor f = grid->level_features(l).detach();
+      half_steps.push_back((f.amax(0) - f.amin(0)) / 255.0 * 0.5 + 1e-6);
+    }
+    const torch::Tensor bound = torch::cat(half_steps);
+    const torch::Tensor err = (other->query(pts) - grid->query(pts)).abs();
+    EXPECT_TRUE((err <= bound.unsqueeze(0)).all().item<bool>()) << name << ": " << (err - bound).max();
+    EXPECT_GT(err.max().item<double>(), 0.0) << name << ": compact storage is expected to round";
+  }
+  // Back to exact storage: a float32 file holding the rounded features.
+  save_map(dir + "/again.higs", back);
+  const HigsMap again = load_map(dir + "/again.higs");
+  for (const auto& [name, grid] : back.submaps[0].grids) {
+    EXPECT_TRUE(torch::equal(again.submaps[0].grids.at(name)->query(pts), grid->query(pts))) << name;
+  }
+}
+
+TEST(MapFile, CompactStorageChecksItsTensors) {
+  const std::string dir = test::temp_dir("map_compact_bad");
+  const std::string path = dir + "/scene.higs";
+  save_map(path, sample_map(), MapStorage::compact);
+  torch::serialize::InputArchive in;
+  in.load_from(path);
+  c10::IValue meta;
+  in.read("meta", meta);
+  Json j = Json::parse(meta.toStringRef());
+  EXPECT_EQ(j.at("storage"), "compact");
+  EXPECT_TRUE(j.at("checksums").contains("s0.vl.l1.occupancy"));
+  EXPECT_FALSE(j.at("checksums").contains("s0.vl.l1.features"));
+  // One feature row fewer than occupied vertices.
+  torch::serialize::OutputArchive out;
+  for (const auto& key : {"s0.sdf.l0.codes", "s0.sdf.l0.range", "s0.sdf.l1.codes", "s0.sdf.l1.range",
+                          "s0.vl.l0.codes", "s0.vl.l0.range", "s0.vl.l1.codes", "s0.vl.l1.range",
+                          "s0.vl.l1.occupancy"}) {
+    torch::Tensor t;
+    in.read(key, t, std::string(key).find("occupancy") != std::string::npos);
+    if (std::string(key) == "s0.vl.l1.codes") t = t.narrow(0, 1, t.size(0) - 1).clone();
+    out.write(key, t);
+  }
+  j.erase("checksums");
+  j["format_version"] = 1;  // version 1 maps carry no checksums; the storage record is still read
+  out.write("meta", c10::IValue(j.dump()));
+  std::ostringstream s;
+  out.save_to(s);
+  write_file_atomic(path, s.str());
+  expect_error([&] { load_map(path); }, {path, "grid 'vl' level 1", "occupied vertices", "feature rows"});
+  expect_error([] { map_storage_from_name("tiny", "--storage"); }, {"--storage", "tiny"});
+}
+
 TEST(MapFile, DecoderHashMismatchIsAnError) {
   const HigsMap map = sample_map();
   HierarchicalGrid other(GridSpec::default_sdf({0, 0, 0}, {1, 1, 1}));

@@ -6,6 +6,7 @@ namespace higs::cli {
 void add_synth_command(CLI::App& app, AppState& state);
 void add_map_command(CLI::App& app, AppState& state);  // map and demo
 void add_export_command(CLI::App& app, AppState& state);
+void add_compact_command(CLI::App& app, AppState& state);
 void add_query_command(CLI::App& app, AppState& state);
 void add_mesh_command(CLI::App& app, AppState& state);
 void add_eval_command(CLI::App& app, AppState& state);
@@ -23,6 +24,7 @@ void add_infer_commands(CLI::App& app, AppState& state) {
   add_synth_command(app, state);
   add_map_command(app, state);
   add_export_command(app, state);
+  add_compact_command(app, state);
   add_query_command(app, state);
   add_mesh_command(app, state);
   add_eval_command(app, state);

@@ -37,6 +37,7 @@ struct MapOptions {
   std::string encoder_dir;  // "" = the shipped weights folder
   std::string semantics;    // "" = config map.mapping.vl.semantics
   std::string vl_decoder;   // "" = weights/vl_decoder.pt
+  std::string storage = "exact";  // map.higs: MapStorage
   double slice_z_m = std::numeric_limits<double>::quiet_NaN();  // NaN = 40 % up the map's box
 };
 
@@ -107,11 +108,12 @@ Json run_map(const AppState& state, const MapOptions& o) {
   }
   r.map.info["decoder_file"] = map_decoder;
   if (r.mapping.vl_grid) r.map.info["vl_decoder_file"] = vl_decoder_path;
-  save_sdf_map(staged.staged("map.higs"), r.map);
+  save_sdf_map(staged.staged("map.higs"), r.map, map_storage_from_name(o.storage, "--storage"));
   write_ply(staged.staged("mesh.ply"), r.mesh);
   write_map_slice(staged.staged("sdf_slice.png"), r.map, o.slice_z_m);
   Json& m = r.metrics;
   m["map_file_bytes"] = static_cast<int64_t>(std::filesystem::file_size(staged.staged("map.higs")));
+  m["map_storage"] = o.storage;
   m["time_breakdown_s"]["writing"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   m["time_s"] = m["time_s"].get<double>() + m["time_breakdown_s"]["writing"].get<double>();
@@ -180,6 +182,11 @@ void add_map_command(CLI::App& app, AppState& state) {
                   "VL field: auto (when the frames carry features), on (require them), off; default: config")
       ->check(CLI::IsMember({"auto", "on", "off"}));
   cmd->add_option("--vl-decoder", o->vl_decoder, "VL decoder weights (default: weights/vl_decoder.pt)");
+  cmd->add_option("--storage", o->storage,
+                  "map.higs storage: exact (float32) or compact (8-bit features, about 1/4 of the bytes; "
+                  "see higs_infer compact)")
+      ->check(CLI::IsMember({"exact", "compact"}))
+      ->capture_default_str();
   cmd->add_option("--slice-z", o->slice_z_m, "Height of sdf_slice.png in metres (default: 40 % up the map's box)");
   cmd->callback([&state, o] { state.action = [&state, o] { run_map(state, *o); }; });
 
