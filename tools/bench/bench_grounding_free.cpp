@@ -82,12 +82,15 @@ int main(int argc, char** argv) {
   double voxel_m = 0.05;
   int64_t vl_points_per_frame = higs::VlMappingConfig{}.points_per_frame;
   std::string init = "full";
+  double vl_fine_voxel_m = higs::VlMappingConfig{}.levels.back().voxel_size_m;
   higs::bench::BenchOptions bo;
   app.add_option("--seeds", seeds, "held-out synthetic room seeds")->capture_default_str();
   app.add_option("--frames", frames, "frames per room")->capture_default_str();
   app.add_option("--epochs", epochs, "mapping epochs")->capture_default_str();
   app.add_option("--voxel", voxel_m, "downsampling of the raw cloud and the query points (m)")->capture_default_str();
   app.add_option("--vl-points-per-frame", vl_points_per_frame, "lifted points per frame and mapping step (map.mapping.vl.points_per_frame)")
+      ->capture_default_str();
+  app.add_option("--vl-fine-voxel", vl_fine_voxel_m, "voxel of the VL grid's fine level (map.mapping.vl.levels)")
       ->capture_default_str();
   app.add_option("--init", init, "initialisation of the joint maps: full, no-e or no-ed (no-ed trains both decoders with each map)")
       ->check(CLI::IsMember({"full", "no-e", "no-ed"}))
@@ -102,6 +105,8 @@ int main(int argc, char** argv) {
     mc.mapping.vl.semantics = "on";
     mc.mapping.vl.points_per_frame = vl_points_per_frame;
     mc.mapping.initialisation = init;
+    mc.mapping.vl.levels.back().voxel_size_m = vl_fine_voxel_m;
+    mc.validate("bench_grounding_free");
     const auto encoders = load_sdf_encoders(cli::sdf_encoder_dir_or_shipped("", 2), 2);
     const auto vl_encoders =
         load_vl_encoders(std::filesystem::path(cli::default_weights_path("vl_decoder.pt")).parent_path().string(), 2);
@@ -250,6 +255,7 @@ int main(int argc, char** argv) {
                                        {"voxel_m", voxel_m},
                                        {"vl_points_per_frame", vl_points_per_frame},
                                        {"init", init},
+                                       {"vl_fine_voxel_m", vl_fine_voxel_m},
                                        {"grounding", gc.to_json()},
                                        {"results", results},
                                        {"raw_mb_per_room", raw_mb / nr},
