@@ -49,6 +49,7 @@ higs_add_test_executable(test_models higs_models
     models/grounding/candidate_comparison_test.cpp models/grounding/grounding_scene_test.cpp
     models/grounding/grounding_loss_test.cpp models/grounding/grounding_net_test.cpp
     models/grounding/similarity_prior_test.cpp models/grounding/relational_grounding_test.cpp
+    models/grounding/anchor_front_test.cpp
     models/export/torchscript_export_test.cpp
     models/fields/fused_sdf_field_test.cpp models/fields/vl_field_test.cpp
   PLAIN

@@ -12,6 +12,7 @@ higs_add_library(higs_models
     grounding/grounding_config.cpp grounding/text_encoder.cpp grounding/grounding_encoder.cpp
     grounding/grounding_decoder.cpp grounding/candidate_comparison.cpp grounding/grounding_scene.cpp grounding/grounding_net.cpp
     grounding/surface_queries.cpp grounding/similarity_prior.cpp grounding/relational_grounding.cpp
+    grounding/anchor_front.cpp
     baselines/isdf_mlp.cpp
     export/torchscript_export.cpp
   PLAIN

@@ -142,6 +142,21 @@ TEST(GroundingCli, TrainsResumesAndGroundsWithTheNetwork) {
     last_fit = b["fit"].get<double>();
   }
   EXPECT_TRUE(std::filesystem::exists(dir + "/rel/ground.png"));
+  // Left / right record the anchor's front: a unit xy direction, or null.
+  r = test::run_command(test::bin("higs_infer") + " --quiet ground --map " + dir +
+                        "/cache/grounding_rooms/room_3002.higs --text \"the chair to the left of the table\" --out " +
+                        dir + "/side");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json side = load_json_file(dir + "/side/boxes.json");
+  EXPECT_EQ(side["relation"], "left_of");
+  ASSERT_EQ(side["anchors"].size(), 1u);
+  ASSERT_TRUE(side["anchors"][0].contains("front"));
+  const Json& front = side["anchors"][0]["front"];
+  if (!front.is_null()) {
+    ASSERT_EQ(front.size(), 2u);
+    EXPECT_NEAR(std::hypot(front[0].get<double>(), front[1].get<double>()), 1.0, 1e-6);
+  }
+  EXPECT_FALSE(rel["anchors"][0].contains("front"));  // only left / right
   r = test::run_command(test::bin("higs_infer") + " --quiet ground --method relational" + room.substr(0, room.find(" --text")) +
                         " --text \"the chair next to\" --out " + dir + "/rel2");
   EXPECT_EQ(r.exit_code, 1);

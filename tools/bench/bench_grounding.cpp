@@ -37,6 +37,8 @@
 #include "core/map/map_file.h"
 #include "core/synth/referring.h"
 #include "core/synth/semantics.h"
+#include "core/data/synth_dataset.h"
+#include "models/grounding/anchor_front.h"
 #include "models/grounding/free_grounding.h"
 #include "models/grounding/relational_grounding.h"
 #include "models/grounding/similarity_prior.h"
@@ -138,6 +140,44 @@ CompactRooms compact_rooms(const std::vector<higs::GroundingRoom>& rooms, const 
   fs::remove_all(dir);
   out.sdf_mean_abs_m = points ? sdf_sum / double(points) : 0.0;
   out.vl_mean_cos = points ? cos_sum / double(points) : 0.0;
+  return out;
+}
+
+// How often anchor_front (left / right in the relational method) finds the
+// front of the rooms' oriented objects (the generator's oriented
+// categories) from the surface points around their ground-truth boxes:
+// within 45 degrees of the true facing, opposite (beyond 135), sideways, or
+// no cue decided; per category.
+struct FrontTally {
+  int correct = 0, opposite = 0, sideways = 0, none = 0;
+  int n() const { return correct + opposite + sideways + none; }
+  higs::Json to_json() const {
+    return {{"correct", correct}, {"opposite", opposite}, {"sideways", sideways}, {"none", none}};
+  }
+};
+
+std::map<std::string, FrontTally> anchor_front_check(const std::vector<higs::GroundingRoom>& rooms,
+                                                     const std::vector<RoomSurface>& surfaces,
+                                                     const higs::TrainingRoomsConfig& world) {
+  using namespace higs;
+  std::map<std::string, FrontTally> out;
+  for (size_t r = 0; r < rooms.size(); ++r) {
+    const SynthDataset ds(world.room_config(rooms[r].seed, false));
+    const auto& oriented = ds.config().referring.oriented_categories;
+    for (const auto& o : ds.scene().objects) {
+      if (std::find(oriented.begin(), oriented.end(), o.category) == oriented.end()) continue;
+      const Eigen::Vector2d f = anchor_front(surfaces[r].points, BoxExtent{o.aabb_min, o.aabb_max, {0, 0}});
+      FrontTally& t = out[o.category];
+      FrontTally& all = out["all"];
+      const double c = f.dot(Eigen::Vector2d(std::cos(o.yaw_rad), std::sin(o.yaw_rad)));
+      int FrontTally::*slot = f.squaredNorm() == 0 ? &FrontTally::none
+                              : c > std::cos(M_PI / 4) ? &FrontTally::correct
+                              : c < -std::cos(M_PI / 4) ? &FrontTally::opposite
+                                                        : &FrontTally::sideways;
+      ++(t.*slot);
+      ++(all.*slot);
+    }
+  }
   return out;
 }
 
@@ -414,6 +454,15 @@ int main(int argc, char** argv) {
                 compact.exact_file_mb, sdf_vl_mb / nr, compact.compact_file_mb,
                 compact.compact_file_mb > 0 ? compact.exact_file_mb / compact.compact_file_mb : 0.0,
                 1e3 * compact.sdf_mean_abs_m, 1e3 * compact.sdf_max_abs_m, compact.vl_mean_cos, compact.vl_min_cos);
+    const std::map<std::string, FrontTally> fronts = anchor_front_check(rooms, surfaces, tc);
+    std::printf("\nanchor fronts (left / right) on the ground-truth boxes of oriented objects: correct / opposite / "
+                "sideways / none\n");
+    Json fronts_json = Json::object();
+    for (const auto& [category, t] : fronts) {
+      std::printf("  %-12s %4d: %4d / %4d / %4d / %4d\n", category.c_str(), t.n(), t.correct, t.opposite, t.sideways,
+                  t.none);
+      fronts_json[category] = t.to_json();
+    }
     // The utterances whose target the map saw: what the methods do where an
     // answer is possible at all.
     const int n_seen = int(std::count(seen.begin(), seen.end(), true));
@@ -456,6 +505,7 @@ int main(int argc, char** argv) {
                                        {"utterances", utterances},
                                        {"relational_diagnostics", relational_diag.to_json()},
                                        {"map_storage", compact.to_json()},
+                                       {"anchor_fronts", fronts_json},
                                        {"utterances_with_seen_target", n_seen},
                                        {"utterances_with_target_vertex", with_vertex},
                                        {"relational_config", {{"ground", relational_grouping.to_json()},

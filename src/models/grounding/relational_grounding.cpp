@@ -7,9 +7,13 @@
 
 #include "core/base/error.h"
 #include "core/base/tensor_check.h"
+#include "models/grounding/anchor_front.h"
 
 namespace higs {
 namespace {
+
+// Left / right: a centre this far to the side counts as beside the anchor.
+constexpr double kBesideM = 0.3;
 
 Eigen::Vector3d centre(const BoxExtent& b) { return 0.5 * (b.min + b.max); }
 
@@ -35,7 +39,7 @@ size_t anchors_taken(const std::string& relation) {
   return relation == "between" ? 2 : 1;
 }
 
-BoxExtent extent(const GroundedBox& b) { return {b.min, b.max}; }
+BoxExtent extent(const GroundedBox& b) { return {b.min, b.max, Eigen::Vector2d::Zero()}; }
 
 // Similarity of every point to a phrase.
 torch::Tensor phrase_scores(const torch::Tensor& unit_features, const TextEmbedder& embed, const std::string& phrase) {
@@ -55,13 +59,17 @@ RelationalGroundingConfig RelationalGroundingConfig::from_json(const Json& j, co
   r.get("min_mass_ratio", c.min_mass_ratio);
   r.get("anchor_iou", c.anchor_iou);
   r.get("between_inset_m", c.between_inset_m);
+  r.get("orient_anchors", c.orient_anchors);
   r.finish();
   c.validate(path);
   return c;
 }
 
 Json RelationalGroundingConfig::to_json() const {
-  return {{"min_mass_ratio", min_mass_ratio}, {"anchor_iou", anchor_iou}, {"between_inset_m", between_inset_m}};
+  return {{"min_mass_ratio", min_mass_ratio},
+          {"anchor_iou", anchor_iou},
+          {"between_inset_m", between_inset_m},
+          {"orient_anchors", orient_anchors}};
 }
 
 void RelationalGroundingConfig::validate(const std::string& path) const {
@@ -86,7 +94,14 @@ double relation_fit(const std::string& relation, const BoxExtent& t, const std::
   if (relation == "smallest") return -log_volume(t);
   const BoxExtent& a = anchors[0];
   const double distance = (centre(t) - centre(a)).norm();
-  if (relation == "closest" || relation == "left_of" || relation == "right_of") return -distance;
+  if (relation == "left_of" || relation == "right_of") {
+    if (a.front.squaredNorm() == 0) return -distance;
+    const Eigen::Vector2d f = a.front.normalized();
+    const Eigen::Vector2d right(-f.y(), f.x());
+    const double lateral = (relation == "right_of" ? 1.0 : -1.0) * (centre(t) - centre(a)).head<2>().dot(right);
+    return std::min(lateral, kBesideM) - 0.1 * distance;
+  }
+  if (relation == "closest") return -distance;
   if (relation == "farthest") return distance;
   if (relation == "next_to") return -box_gap(t, a);
   if (relation == "on") return -(std::abs(t.min.z() - a.max.z()) + outside_footprint(centre(t), a));
@@ -127,6 +142,11 @@ RelationalGroundingResult ground_relational(const torch::Tensor& points, const t
     if (a.boxes.empty()) return whole_text();
     out.anchors.push_back(a.boxes[0]);
     anchors.push_back(extent(a.boxes[0]));
+  }
+  const std::string& relation = out.query.relation;
+  if (config.orient_anchors && (relation == "left_of" || relation == "right_of")) {
+    anchors[0].front = anchor_front(points, anchors[0]);
+    out.anchor_front = anchors[0].front;
   }
   FreeGroundingResult target = ground_scored(points, phrase_scores(unit_features, embed, out.query.target), grouping);
   std::vector<GroundedBox> candidates;

@@ -28,6 +28,9 @@ struct RelationalGroundingConfig {
   double min_mass_ratio = 0.1;
   double anchor_iou = 0.25;     // a candidate with this IoU with an anchor is the anchor
   double between_inset_m = 0.3; // "between": kept this far inside the anchor-anchor segment's ends
+  // "left of" / "right of": find the anchor's front from the surface around
+  // its box (anchor_front.h); false, or no front found: nearest the anchor.
+  bool orient_anchors = true;
 
   static RelationalGroundingConfig from_json(const Json& j, const std::string& path);
   Json to_json() const;
@@ -37,6 +40,7 @@ struct RelationalGroundingConfig {
 struct BoxExtent {
   Eigen::Vector3d min = Eigen::Vector3d::Zero();
   Eigen::Vector3d max = Eigen::Vector3d::Zero();
+  Eigen::Vector2d front = Eigen::Vector2d::Zero();  // unit xy direction the object faces; zero = unknown
 };
 
 // How well `target` stands in `relation` (spatial_relations()) to the
@@ -48,8 +52,13 @@ struct BoxExtent {
 //                     xy centre is outside the anchor's footprint)
 //   under             -(how far the target's top is above the anchor's top +
 //                     the target's xy centre outside the anchor's footprint)
-//   left_of/right_of  -distance between the centres: a box has no front, so
-//                     the side cannot be told; near the anchor is all that is kept
+//   left_of/right_of  with the anchor's front known: min(lateral, 0.3) -
+//                     0.1 * distance, lateral = how far the target's centre
+//                     lies to that side of the anchor's, as seen facing the
+//                     anchor (right = front turned 90 degrees counter-
+//                     clockwise), distance between the centres: 0.3 m to the
+//                     side counts as beside, then the nearest wins; without
+//                     a front, -distance (near the anchor is all that is kept)
 //   between           -(xy distance of the target's centre from the segment
 //                     between the anchors' centres + how far its projection
 //                     falls within between_inset_m of either end)
@@ -63,6 +72,7 @@ struct RelationalGroundingResult {
   std::vector<GroundedBox> boxes;    // best first: the candidates by relation fit, or similarity's boxes
   std::vector<double> fit;           // relation_fit of each box (empty when no relation was applied)
   std::vector<GroundedBox> anchors;  // the box each anchor phrase found
+  Eigen::Vector2d anchor_front = Eigen::Vector2d::Zero();  // left/right: the first anchor's front (zero = unknown)
   bool applied = false;              // the relation ordered the boxes
   torch::Tensor scores;              // [N] the target phrase's (or the whole text's) similarity per point
 };

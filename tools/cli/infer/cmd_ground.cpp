@@ -255,6 +255,10 @@ void run_ground_relational(const GroundOptions& o, const SdfMap& map, const Free
   for (size_t k = 0; k < r.anchors.size(); ++k) {
     anchors.push_back({{"text", r.query.anchors[k]}, {"box", r.anchors[k].to_json()["box"]}});
   }
+  if (!anchors.empty() && (r.query.relation == "left_of" || r.query.relation == "right_of")) {
+    // The direction the anchor faces, [x, y]; null when no cue decided.
+    anchors[0]["front"] = r.anchor_front.squaredNorm() > 0 ? Json{r.anchor_front.x(), r.anchor_front.y()} : Json();
+  }
   Json result = {{"text", o.text},
                  {"method", "relational"},
                  {"relation", r.query.relation},
@@ -362,10 +366,12 @@ void add_ground_command(CLI::App& app, AppState& state) {
       "target, relation and anchors (closest, farthest, next to, on, under, left/right of, between, biggest, smallest and their synonyms);\n"
       "each phrase is grounded by similarity, the anchor is its best box, and the target's boxes (those\n"
       "with ground_relational.min_mass_ratio (0.1) of the best one's mass, none on an anchor) are\n"
-      "ordered by the relation measured on the boxes (\"fit\", higher is better). Left/right cannot be\n"
-      "told from a box (it has no front): those queries keep the candidates nearest the anchor. A\n"
-      "query without relation words is similarity of the whole text. boxes.json adds \"relation\",\n"
-      "\"target\", \"anchors\" (text and box) and \"relation_applied\".\n"
+      "ordered by the relation measured on the boxes (\"fit\", higher is better). Left/right: the\n"
+      "anchor's front is read from the surface around its box (the side its top leans away from, a\n"
+      "backrest; else away from a wall right behind it), the side as seen facing it; without a front\n"
+      "the candidates nearest the anchor come first. A query without relation words is similarity of\n"
+      "the whole text. boxes.json adds \"relation\", \"target\", \"anchors\" (text, box and, for\n"
+      "left/right, \"front\") and \"relation_applied\".\n"
       "boxes.json: {\"text\", \"boxes\": [{\"box\": [x0,y0,z0,x1,y1,z1], \"score\", \"mass\", \"points\"}, ...]}, best first.");
   o->input.add_options(cmd, true);
   cmd->add_option("--text", o->text, "Query, e.g. \"the red chair\"")->required();
