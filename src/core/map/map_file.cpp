@@ -76,19 +76,20 @@ HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& me
 // Level l of a grid as compact storage writes it: codes, range and (sparse)
 // occupancy bits, the rows in vertex order.
 template <typename Write>
-void write_compact_level(const HierarchicalGrid& grid, int l, const std::string& prefix, Write&& write) {
+void write_compact_level(size_t submap, const std::string& name, const HierarchicalGrid& grid, int l, Write&& write) {
+  const std::string prefix = tensor_key(submap, name, l, "");  // "s<i>.<grid>.l<l>."
   torch::Tensor rows = grid->level_features(l).detach().to(torch::kCPU);
   if (grid->spec().levels[l].sparse) {
     const torch::Tensor index = grid->level_index(l).to(torch::kCPU).contiguous();
     const torch::Tensor order = rows_in_vertex_order(index);
-    TORCH_CHECK(order.size(0) == rows.size(0), prefix, ": ", rows.size(0), " feature rows but ", order.size(0),
+    TORCH_CHECK(order.size(0) == rows.size(0), prefix, "features: ", rows.size(0), " feature rows but ", order.size(0),
                 " vertices refer to one; compact storage keeps the rows of vertices only");
     rows = rows.index_select(0, order);
-    write(prefix + ".occupancy", pack_occupancy(index), true);
+    write(prefix + "occupancy", pack_occupancy(index), true);
   }
   const QuantizedRows q = quantize_rows(rows);
-  write(prefix + ".codes", q.codes, false);
-  write(prefix + ".range", q.range, false);
+  write(prefix + "codes", q.codes, false);
+  write(prefix + "range", q.range, false);
 }
 
 }  // namespace
@@ -125,8 +126,7 @@ void save_map(const std::string& path, const HigsMap& map, MapStorage storage) {
       grids[name] = grid->spec().to_json();
       for (int l = 0; l < grid->num_levels(); ++l) {
         if (storage == MapStorage::compact) {
-          const std::string key = tensor_key(s, name, l, "features");
-          write_compact_level(grid, l, key.substr(0, key.size() - std::string(".features").size()), write);
+          write_compact_level(s, name, grid, l, write);
           continue;
         }
         write(tensor_key(s, name, l, "features"), grid->level_features(l).detach().to(torch::kCPU).contiguous(),
@@ -208,11 +208,8 @@ HigsMap map_from_archive(torch::serialize::InputArchive& archive, const Json& me
     }
   };
   // Version 3 names its storage; older maps are exact.
-  const std::string storage_name = meta.value("storage", std::string("exact"));
-  if (storage_name != "exact" && storage_name != "compact") {
-    throw Error(where + " has an unknown storage \"" + storage_name + "\"");
-  }
-  const bool compact = storage_name == "compact";
+  const bool compact = map_storage_from_name(meta.value("storage", std::string("exact")), where + ": its storage") ==
+                       MapStorage::compact;
   HigsMap map;
   map.info = meta.value("info", Json::object());
   for (const auto& d : meta.value("decoders", Json::array())) {

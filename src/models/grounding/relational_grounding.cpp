@@ -80,6 +80,8 @@ void RelationalGroundingConfig::validate(const std::string& path) const {
   config_require(between_inset_m >= 0, config_key_path(path, "between_inset_m"), "must be >= 0", between_inset_m);
 }
 
+bool is_side_relation(const std::string& relation) { return relation == "left_of" || relation == "right_of"; }
+
 double relation_fit(const std::string& relation, const BoxExtent& t, const std::vector<BoxExtent>& anchors,
                     const RelationalGroundingConfig& config) {
   const auto& known = spatial_relations();
@@ -94,7 +96,7 @@ double relation_fit(const std::string& relation, const BoxExtent& t, const std::
   if (relation == "smallest") return -log_volume(t);
   const BoxExtent& a = anchors[0];
   const double distance = (centre(t) - centre(a)).norm();
-  if (relation == "left_of" || relation == "right_of") {
+  if (is_side_relation(relation)) {
     if (a.front.squaredNorm() == 0) return -distance;
     const Eigen::Vector2d f = a.front.normalized();
     const Eigen::Vector2d right(-f.y(), f.x());
@@ -143,8 +145,7 @@ RelationalGroundingResult ground_relational(const torch::Tensor& points, const t
     out.anchors.push_back(a.boxes[0]);
     anchors.push_back(extent(a.boxes[0]));
   }
-  const std::string& relation = out.query.relation;
-  if (config.orient_anchors && (relation == "left_of" || relation == "right_of")) {
+  if (config.orient_anchors && is_side_relation(out.query.relation)) {
     anchors[0].front = anchor_front(points, anchors[0]);
     out.anchor_front = anchors[0].front;
   }

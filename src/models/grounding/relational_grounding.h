@@ -43,6 +43,9 @@ struct BoxExtent {
   Eigen::Vector2d front = Eigen::Vector2d::Zero();  // unit xy direction the object faces; zero = unknown
 };
 
+// "left_of" or "right_of": the relations measured with the anchor's front.
+bool is_side_relation(const std::string& relation);
+
 // How well `target` stands in `relation` (spatial_relations()) to the
 // anchors (as many as the relation takes), higher is better, in metres
 // (biggest and smallest: log volume):

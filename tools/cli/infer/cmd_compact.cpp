@@ -11,7 +11,6 @@
 #include "cli/common/app.h"
 #include "core/base/config.h"
 #include "core/base/output_paths.h"
-#include "core/map/grid_codec.h"
 #include "core/map/map_file.h"
 
 namespace higs::cli {
@@ -24,12 +23,13 @@ struct CompactOptions {
 };
 
 // The largest |rounding| compact storage makes in a grid's features: half the
-// widest column step over its levels (0 for exact storage).
+// widest column step over its levels, step = (max - min) / 255 (grid_codec.h).
 double largest_rounding(const HierarchicalGrid& grid) {
   double half_step = 0;
   for (int l = 0; l < grid->num_levels(); ++l) {
-    const QuantizedRows q = quantize_rows(grid->level_features(l));
-    if (q.range.size(1) > 0) half_step = std::max(half_step, 0.5 * q.range[1].max().item<double>());
+    const torch::Tensor f = grid->level_features(l).detach();
+    if (f.numel() == 0) continue;
+    half_step = std::max(half_step, 0.5 * ((f.amax(0) - f.amin(0)) / 255.0).max().item<double>());
   }
   return half_step;
 }

@@ -255,7 +255,7 @@ void run_ground_relational(const GroundOptions& o, const SdfMap& map, const Free
   for (size_t k = 0; k < r.anchors.size(); ++k) {
     anchors.push_back({{"text", r.query.anchors[k]}, {"box", r.anchors[k].to_json()["box"]}});
   }
-  if (!anchors.empty() && (r.query.relation == "left_of" || r.query.relation == "right_of")) {
+  if (!anchors.empty() && is_side_relation(r.query.relation)) {
     // The direction the anchor faces, [x, y]; null when no cue decided.
     anchors[0]["front"] = r.anchor_front.squaredNorm() > 0 ? Json{r.anchor_front.x(), r.anchor_front.y()} : Json();
   }
