@@ -12,13 +12,17 @@ VlDecoderConfig VlDecoderConfig::from_json(const Json& j, const std::string& pat
   r.get("input_dim", c.input_dim);
   r.get("hidden_dims", c.hidden_dims);
   r.get("output_dim", c.output_dim);
+  r.get("linear_skip", c.linear_skip);
   r.finish();
   c.validate(path);
   return c;
 }
 
 Json VlDecoderConfig::to_json() const {
-  return {{"input_dim", input_dim}, {"hidden_dims", hidden_dims}, {"output_dim", output_dim}};
+  return {{"input_dim", input_dim},
+          {"hidden_dims", hidden_dims},
+          {"output_dim", output_dim},
+          {"linear_skip", linear_skip}};
 }
 
 void VlDecoderConfig::validate(const std::string& path) const {
@@ -39,6 +43,10 @@ VlDecoderImpl::VlDecoderImpl(VlDecoderConfig config) : config_(std::move(config)
     layers_.push_back(register_module("linear" + std::to_string(i), torch::nn::Linear(in, out)));
     in = out;
   }
+  if (config_.linear_skip) {
+    skip_ = register_module(
+        "skip", torch::nn::Linear(torch::nn::LinearOptions(config_.input_dim, config_.output_dim).bias(false)));
+  }
 }
 
 bool VlDecoderImpl::frozen() const {
@@ -56,7 +64,7 @@ torch::Tensor VlDecoderImpl::forward(const torch::Tensor& features) {
     x = layers_[i]->forward(x);
     if (i + 1 < layers_.size()) x = torch::relu(x);
   }
-  return x;
+  return skip_ ? x + skip_->forward(features) : x;
 }
 
 void save_vl_decoder(const std::string& path, VlDecoder& decoder) {

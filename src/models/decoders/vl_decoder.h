@@ -4,6 +4,14 @@
 // the lifted CLIP features. Its output is not normalised: the VL cost
 // (slam/semantics/vl_loss.h) compares directions only. Pre-trained over many
 // synthetic rooms (higs_train decoder --feature vl) and frozen in mapping.
+//
+// linear_skip (our change, off in the paper's form): a bias-free linear map
+// from the input straight to the output, added to the MLP's output, so the
+// decoder's range holds a linear image of the grid features. The lifted
+// features of one object category in two colours differ by a small
+// direction (the colour part, ~6 % of a simulated feature's energy); the
+// plain MLP's output over held-out rooms kept about 60 % of that margin
+// (README, bench_grounding_free), the skip lets the grids carry it linearly.
 #pragma once
 #include <torch/nn/module.h>
 #include <torch/nn/modules/linear.h>
@@ -20,6 +28,7 @@ struct VlDecoderConfig {
   int input_dim = 128;                         // sum of the VL grid's d_l
   std::vector<int> hidden_dims{256, 256, 512, 512};  // App. B.1
   int output_dim = 768;                        // CLIP ViT-L/14 width
+  bool linear_skip = false;                    // + S x, S [output_dim, input_dim] (see above)
 
   static VlDecoderConfig from_json(const Json& j, const std::string& path);
   Json to_json() const;
@@ -38,10 +47,13 @@ class VlDecoderImpl : public torch::nn::Module {
   bool frozen() const;
   // The linear layers in order; ReLU follows every one but the last.
   const std::vector<torch::nn::Linear>& layers() const { return layers_; }
+  // The skip map S (bias-free), or an empty holder without linear_skip.
+  const torch::nn::Linear& skip() const { return skip_; }
 
  private:
   VlDecoderConfig config_;
   std::vector<torch::nn::Linear> layers_;
+  torch::nn::Linear skip_{nullptr};
 };
 
 TORCH_MODULE(VlDecoder);

@@ -438,8 +438,13 @@ torch::jit::Module make_torchscript_vl_decoder(VlDecoder& decoder) {
     layers.emplace_back(params[p + ".weight"], params[p + ".bias"]);
   }
   add_linear_parameters(m, layers);
+  std::string ret = "x";
+  if (c.linear_skip) {  // vl_decoder.h: + S features
+    m.register_parameter("skip_weight", frozen_copy(params["skip.weight"]), false);
+    ret = "x + torch.mm(features, self.skip_weight.t())";
+  }
   m.register_attribute("config", c10::StringType::get(), c10::IValue(c.to_json().dump()));
-  m.define(mlp_source("HigsVlDecoder", c.input_dim, layers.size(), "    x = torch.relu(x)\n", "x"));
+  m.define(mlp_source("HigsVlDecoder", c.input_dim, layers.size(), "    x = torch.relu(x)\n", ret));
   return m;
 }
 

@@ -47,7 +47,11 @@ FusedVlCost::FusedVlCost(const VlDecoderImpl& decoder, const torch::Tensor& targ
     hidden_w_.push_back(layers[l]->weight.to(dtype).contiguous());
     hidden_b_.push_back(layers[l]->bias.to(dtype).contiguous());
   }
-  w_ = layers.back()->weight.to(dtype).contiguous();  // [D,K]
+  input_dim_ = c.input_dim;
+  skip_ = bool(decoder.skip());
+  w_ = layers.back()->weight.to(dtype);  // [D,K]
+  if (skip_) w_ = torch::cat({w_, decoder.skip()->weight.to(dtype)}, 1);
+  w_ = w_.contiguous();
   b_ = layers.back()->bias.to(dtype).contiguous();    // [D]
   gram_ = w_.t().matmul(w_).contiguous();
   w_t_b_ = w_.t().matmul(b_);
@@ -60,8 +64,7 @@ FusedVlCost::FusedVlCost(const VlDecoderImpl& decoder, const torch::Tensor& targ
 
 torch::Tensor FusedVlCost::operator()(const torch::Tensor& features, const torch::Tensor& rows) const {
   const auto dtype = gram_.scalar_type();
-  check_tensor(features, "FusedVlCost: features", {-1, hidden_w_.empty() ? gram_.size(0) : hidden_w_[0].size(1)},
-               dtype);
+  check_tensor(features, "FusedVlCost: features", {-1, input_dim_}, dtype);
   check_tensor(rows, "FusedVlCost: rows", {features.size(0)}, torch::kInt64);
   const int64_t m = features.size(0);
   if (m == 0) return (features.sum() * 0).reshape({});
@@ -77,6 +80,7 @@ torch::Tensor FusedVlCost::operator()(const torch::Tensor& features, const torch
       a = torch::addmm(hidden_b_[l], a, hidden_w_[l].t()).relu_();
       acts.push_back(a);
     }
+    if (skip_) a = torch::cat({a, features.detach()}, 1);
     const torch::Tensor u = table_w_.defined() ? table_w_.index_select(0, rows)  // W^T y  [M,K]
                                                : table_.index_select(0, rows).matmul(w_);
     const torch::Tensor yb = table_b_.index_select(0, rows);       // b . y  [M]
@@ -94,10 +98,15 @@ torch::Tensor FusedVlCost::operator()(const torch::Tensor& features, const torch
     const torch::Tensor inv_hy = (h_clamped * y_norm).reciprocal();
     const torch::Tensor norm_term = torch::where(h_norm >= 1e-8, cos / h_norm2.clamp_min(1e-30), torch::zeros_like(cos));
     torch::Tensor g = (u * inv_hy.unsqueeze(1)).sub_(ga_c * norm_term.unsqueeze(1)).mul_(-1.0 / double(m));
-    for (size_t l = hidden_w_.size(); l-- > 0;) {
-      g = g.mul_(acts[l].gt(0).to(dtype)).matmul(hidden_w_[l]);
+    torch::Tensor g_skip;
+    if (skip_) {
+      g_skip = g.slice(1, g.size(1) - input_dim_);
+      g = g.slice(1, 0, g.size(1) - input_dim_);
     }
-    grad = g;
+    for (size_t l = hidden_w_.size(); l-- > 0;) {
+      g = g.mul(acts[l].gt(0).to(dtype)).matmul(hidden_w_[l]);
+    }
+    grad = skip_ ? g + g_skip : g;
   }
   return FusedVlCostFunction::apply(features, cost, grad);
 }

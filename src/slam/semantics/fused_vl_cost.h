@@ -13,6 +13,9 @@
 // forward pass also computes the gradient in the features, so the backward
 // pass is one scale. Values and gradients equal
 // cosine_feature_loss(decoder(features), table[rows]) up to rounding.
+// With the decoder's linear skip (h = W a + S x + b) the same algebra runs
+// on the stacked layer [W S] and activation [a; x]: the gradient's last
+// input_dim columns go straight to the features.
 #pragma once
 #include <torch/types.h>
 
@@ -36,10 +39,12 @@ class FusedVlCost {
 
  private:
   std::vector<torch::Tensor> hidden_w_, hidden_b_;  // the layers before the last
+  int64_t input_dim_ = 0;
+  bool skip_ = false;          // the decoder's linear skip, stacked into w_
   torch::Tensor gram_;         // W^T W [K,K]
   torch::Tensor w_t_b_;        // W^T b [K]
   double b_norm2_ = 0;         // |b|^2
-  torch::Tensor w_, b_;        // the last layer [D,K], [D]
+  torch::Tensor w_, b_;        // the last layer [D,K] ([W S] with the skip), [D]
   torch::Tensor table_;        // y [T,D]
   torch::Tensor table_w_;      // rows y^T W [T,K] (undefined: per step)
   torch::Tensor table_b_;      // b . y [T]

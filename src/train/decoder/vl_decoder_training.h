@@ -43,7 +43,9 @@ struct VlDecoderTrainingConfig : TrainingRoomsConfig {
   double contrastive_temperature = 0.02;
   double allocation_distance_m = 0.05;
   uint64_t seed = 0;
-  VlDecoderConfig decoder;
+  // The paper's widths with the linear skip (vl_decoder.h): the plain MLP
+  // trained here lost the colour part of the features on held-out rooms.
+  VlDecoderConfig decoder{128, {256, 256, 512, 512}, 768, /*linear_skip=*/true};
   FeatureLiftingConfig lifting;
   GridBuilderConfig grid{0.3, {{0.5, 64, true}, {0.1, 64, true}}, 200000, 200.0};
   GridInitConfig init{"normal", 0.01, "normal", 0.01};

@@ -265,6 +265,28 @@ TEST(TorchScriptExport, VlDecoderMatchesVlDecoder) {
   EXPECT_ANY_THROW(m.forward({torch::zeros({5, 64})}));
 }
 
+TEST(TorchScriptExport, VlDecoderWithLinearSkipMatchesVlDecoder) {
+  torch::manual_seed(32);
+  VlDecoderConfig c;
+  c.linear_skip = true;
+  VlDecoder decoder(c);
+  decoder->eval();
+  const std::string path = test::temp_dir("ts_vl_decoder_skip") + "/vl_decoder.pt";
+  export_vl_decoder(decoder, path);
+  auto m = torch::jit::load(path);
+  torch::NoGradGuard no_grad;
+  const auto f = torch::randn({300, 128});
+  EXPECT_LT(max_abs_diff(decoder->forward(f), m.forward({f}).toTensor()), kTol);
+  // The skip is part of the output: without it the MLP alone differs.
+  torch::Tensor mlp = f;
+  for (size_t i = 0; i < decoder->layers().size(); ++i) {
+    torch::nn::Linear layer = decoder->layers()[i];
+    mlp = layer->forward(mlp);
+    if (i + 1 < decoder->layers().size()) mlp = torch::relu(mlp);
+  }
+  EXPECT_GT(max_abs_diff(mlp, m.forward({f}).toTensor()), 1e-2);
+}
+
 TEST(TorchScriptExport, VlMapMatchesVlField) {
   torch::Tensor near;
   SdfMap map = ts_vl_map(41, test::tilted_pose(), &near);

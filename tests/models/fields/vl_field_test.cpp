@@ -35,6 +35,25 @@ TEST(VlDecoder, MapsTheGridWidthToTheFeatureWidthAndRoundTripsItsFile) {
   EXPECT_TRUE(torch::equal(back->forward(x), y));
   EXPECT_EQ(module_content_hash(*back), module_content_hash(*d));
   EXPECT_THROW(d->forward(torch::zeros({2, 64})), c10::Error);
+  EXPECT_FALSE(d->skip());
+  // With the linear skip: one more (bias-free) map, saved and read back.
+  VlDecoderConfig with_skip;
+  with_skip.linear_skip = true;
+  VlDecoder s(with_skip);
+  ASSERT_TRUE(s->skip());
+  EXPECT_FALSE(s->skip()->options.bias());
+  torch::nn::Linear skip = s->skip();
+  torch::Tensor mlp = x;
+  for (size_t i = 0; i < s->layers().size(); ++i) {
+    torch::nn::Linear layer = s->layers()[i];
+    mlp = layer->forward(mlp);
+    if (i + 1 < s->layers().size()) mlp = torch::relu(mlp);
+  }
+  EXPECT_TRUE(torch::allclose(s->forward(x), mlp + skip->forward(x), 1e-5, 1e-5));
+  save_vl_decoder(dir + "/s.pt", s);
+  VlDecoder s_back = load_vl_decoder(dir + "/s.pt");
+  EXPECT_TRUE(s_back->config().linear_skip);
+  EXPECT_TRUE(torch::equal(s_back->forward(x), s->forward(x)));
   VlDecoderConfig bad;
   bad.hidden_dims = {256, 0};
   try {

@@ -1,6 +1,7 @@
 // Fused VL cost: value and feature gradient against the autograd path
-// (cosine_feature_loss of the decoder's output) in double and float, the
-// Gram form at a zero feature row, and its errors.
+// (cosine_feature_loss of the decoder's output) in double and float, with
+// and without the decoder's linear skip, the Gram form at a zero feature
+// row, and its errors.
 #include "slam/semantics/fused_vl_cost.h"
 
 #include <gtest/gtest.h>
@@ -26,7 +27,9 @@ TEST(FusedVlCost, MatchesTheAutogradCostAndGradient) {
   c.input_dim = 12;
   c.hidden_dims = {16, 24};
   c.output_dim = 20;
+  for (const bool skip : {false, true})
   for (const auto dtype : {torch::kFloat64, torch::kFloat32}) {
+    c.linear_skip = skip;
     const double tol = dtype == torch::kFloat64 ? 1e-12 : 2e-5;
     VlDecoder d = frozen_vl_decoder(c, dtype);
     const torch::Tensor table = torch::randn({7, 20}, dtype) * 3;
@@ -41,7 +44,7 @@ TEST(FusedVlCost, MatchesTheAutogradCostAndGradient) {
     EXPECT_NEAR(got.item<double>(), expected.item<double>(), tol);
     const auto ga = torch::autograd::grad({expected * 2.5}, {fa})[0];
     const auto gb = torch::autograd::grad({got * 2.5}, {fb})[0];
-    EXPECT_LT((ga - gb).abs().max().item<double>(), tol * (1 + ga.abs().max().item<double>())) << dtype;
+    EXPECT_LT((ga - gb).abs().max().item<double>(), tol * (1 + ga.abs().max().item<double>())) << dtype << skip;
     const torch::Tensor fc = f.clone().requires_grad_(true);
     const torch::Tensor got_per_step = per_step(fc, rows);
     EXPECT_NEAR(got_per_step.item<double>(), expected.item<double>(), tol);
@@ -56,6 +59,8 @@ TEST(FusedVlCost, AgreesWithFiniteDifferencesInDouble) {
   c.input_dim = 6;
   c.hidden_dims = {8};
   c.output_dim = 5;
+  for (const bool skip : {false, true}) {
+  c.linear_skip = skip;
   VlDecoder d = frozen_vl_decoder(c, torch::kFloat64);
   const torch::Tensor table = torch::randn({3, 5}, torch::kFloat64);
   const FusedVlCost fused(*d, table);
@@ -70,8 +75,9 @@ TEST(FusedVlCost, AgreesWithFiniteDifferencesInDouble) {
       const double up = fused(p, rows).item<double>();
       p[i][j] -= 2 * h;
       const double down = fused(p, rows).item<double>();
-      EXPECT_NEAR(g[i][j].item<double>(), (up - down) / (2 * h), 1e-7);
+      EXPECT_NEAR(g[i][j].item<double>(), (up - down) / (2 * h), 1e-7) << skip;
     }
+  }
   }
 }
 
