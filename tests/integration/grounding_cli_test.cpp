@@ -1,7 +1,8 @@
 // The grounding network end to end on two tiny rooms: `higs_train grounding`
 // maps and caches the rooms, trains, writes weights + sidecar; a resumed run
-// repeats the loss curve of an uninterrupted one; `higs_infer ground
-// --model` answers a query on a cached map with the network.
+// repeats the loss curve of an uninterrupted one; `--from` fine-tunes a
+// network from its weights; `higs_infer ground --model` answers a query on a
+// cached map with the network.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <set>
 
 #include "core/base/config.h"
+#include "models/grounding/grounding_net.h"
 #include "support/test_util.h"
 
 namespace higs {
@@ -69,6 +71,30 @@ TEST(GroundingCli, TrainsResumesAndGroundsWithTheNetwork) {
   EXPECT_EQ(extended["resumed_from_epoch"], 3);
   EXPECT_NEAR(extended["final_metrics"]["training"]["all"]["mean_iou"].get<double>(),
               four["final_metrics"]["training"]["all"]["mean_iou"].get<double>(), 1e-4);
+
+  // Fine-tuning at a vanishing learning rate: the network comes back with
+  // the weights, config and vocabulary it started from (the tiny net's
+  // --set keys are not read: the config is the file's).
+  r = test::run_command(train + " --out " + dir + "/ft.pt --epochs 1 --from " + dir + "/full.pt" + kTinyGrounding +
+                        " --set train_grounding.learning_rate=1e-12");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  {
+    GroundingNet from = load_grounding_net(dir + "/full.pt"), tuned = load_grounding_net(dir + "/ft.pt");
+    EXPECT_EQ(tuned->config().to_json(), from->config().to_json());
+    const auto before = from->named_parameters(true);
+    for (const auto& p : tuned->named_parameters(true)) {
+      EXPECT_LT((p.value() - before[p.key()]).abs().max().item<double>(), 1e-6) << p.key();
+    }
+    const Json ft = load_json_file(dir + "/ft.json");
+    EXPECT_EQ(ft["initialised_from"]["file"], dir + "/full.pt");
+    EXPECT_EQ(loss_curve(ft).size(), 1u);
+  }
+  r = test::run_command(train + " --out " + dir + "/ft.pt --resume --from " + dir + "/full.pt" + kTinyGrounding);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("exclude each other"), std::string::npos) << r.output;
+  r = test::run_command(train + " --no-sdf --out " + dir + "/ft_no_sdf.pt --from " + dir + "/full.pt" + kTinyGrounding);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("with SDF features"), std::string::npos) << r.output;
 
   // The network path of `ground` on a cached map.
   r = test::run_command(test::bin("higs_infer") + " --quiet ground --map " + dir +

@@ -211,8 +211,9 @@ double grounding_training_step(GroundingNet& net, torch::optim::Optimizer& optim
 
 GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const RoomMappers& mappers,
                                         const std::string& cache_dir, const std::string& checkpoint_path,
-                                        bool resume, const DistributedContext& engine) {
+                                        bool resume, const DistributedContext& engine, GroundingNet initial) {
   c.validate("train_grounding");
+  if (initial && resume) throw Error("train_grounding: start from given weights or resume a checkpoint, not both");
   GroundingTrainingResult res;
   auto t0 = Clock::now();
   // Rank 0 maps (or reads) the rooms first; the others then read its cache.
@@ -232,7 +233,7 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
   res.train_rooms = int(train.size());
   res.val_rooms = int(val.size());
 
-  GroundingNetConfig nc = c.net;
+  GroundingNetConfig nc = initial ? initial->config() : c.net;
   if (nc.vocabulary.size() <= 2) {
     const synth::SemanticTable table(c.synth.semantics);
     std::set<std::string> compounds;
@@ -259,6 +260,13 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
   if (nc.vl_input == "decoded" && c.input.kind == "map") decode_grounding_rooms(rooms, mappers.vl_decoder);
   torch::manual_seed(c.seed);
   GroundingNet net(nc, synthetic_word_vectors(nc.vocabulary, synth::SemanticTable(c.synth.semantics)));
+  if (initial) {
+    torch::NoGradGuard no_grad;
+    const auto from = initial->named_parameters(true);
+    for (auto& p : net->named_parameters(true)) p.value().copy_(from[p.key()]);
+    const auto from_buffers = initial->named_buffers(true);
+    for (auto& b : net->named_buffers(true)) b.value().copy_(from_buffers[b.key()]);
+  }
   net->train();
   engine.broadcast_from_primary(net->parameters());
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(c.learning_rate));

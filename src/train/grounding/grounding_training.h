@@ -83,9 +83,13 @@ struct GroundingTrainingResult {
 // every checkpoint_every epochs and at the end; resume continues from it
 // (higs::Error when missing or made for another config). `engine`: a
 // single-process context or one from DistributedContext::from_environment.
+// `initial` (fine-tuning; not with resume): the network starts from its
+// weights, with its config and vocabulary (config.net is not read), and a
+// fresh optimiser; e.g. a shipped network adapted to maps of a new decoder.
 GroundingTrainingResult train_grounding(const GroundingTrainingConfig& config, const RoomMappers& mappers,
                                         const std::string& cache_dir, const std::string& checkpoint_path,
-                                        bool resume, const DistributedContext& engine);
+                                        bool resume, const DistributedContext& engine,
+                                        GroundingNet initial = nullptr);
 
 // Whether each utterance's target has a vertex of the room's map in its
 // cell (its vertex mask is not empty): false when the trajectory never saw it.

@@ -29,6 +29,7 @@ struct TrainGroundingOptions {
   bool no_sdf = false;
   int epochs = -1;
   bool resume = false;
+  std::string from;  // fine-tuning: start from these weights
 };
 
 void run_train_grounding(const AppState& state, TrainGroundingOptions o) {
@@ -41,6 +42,17 @@ void run_train_grounding(const AppState& state, TrainGroundingOptions o) {
   }
   if (!o.input.empty()) config.input.kind = o.input;
   if (o.no_sdf || config.input.kind == "cloud") config.net.use_sdf = false;
+  GroundingNet initial{nullptr};
+  if (!o.from.empty()) {
+    if (o.resume) throw Error("higs_train grounding: --from and --resume exclude each other");
+    initial = load_grounding_net(o.from);
+    if (initial->config().use_sdf != config.net.use_sdf) {
+      throw Error("higs_train grounding: '" + o.from + "' is a network " +
+                  (initial->config().use_sdf ? "with" : "without") + " SDF features; this run is " +
+                  (config.net.use_sdf ? "with" : "without") + " (--no-sdf, --input cloud)");
+    }
+    config.net = initial->config();
+  }
   config.validate("train_grounding");
   const std::string name = config.input.kind == "cloud" ? "grounding_cloud"
                            : config.net.use_sdf         ? "grounding"
@@ -57,7 +69,7 @@ void run_train_grounding(const AppState& state, TrainGroundingOptions o) {
   mappers.vl_encoders = load_vl_encoders(std::filesystem::path(vl_path).parent_path().string(), 2);
 
   const GroundingTrainingResult r =
-      train_grounding(config, mappers, o.cache_dir, o.out + ".ckpt", o.resume, engine);
+      train_grounding(config, mappers, o.cache_dir, o.out + ".ckpt", o.resume, engine, initial);
   if (!engine.primary()) return;
   GroundingNet net = r.net;
   save_grounding_net(o.out, net);
@@ -82,6 +94,7 @@ void run_train_grounding(const AppState& state, TrainGroundingOptions o) {
                          {"training", r.training.to_json()}}},
       {"loss_history", history},
       {"resumed_from_epoch", r.resumed_from_epoch},
+      {"initialised_from", o.from.empty() ? Json(nullptr) : Json{{"file", o.from}, {"weights_file_hash", weights_file_hash(o.from)}}},
       {"time_s", {{"rooms", r.data_time_s}, {"train", r.train_time_s}}}});
   const std::string sc = write_sidecar(o.out, sidecar);
   spdlog::info("train grounding: wrote '{}' and '{}' (validation Acc@25 {:.3f}, Acc@50 {:.3f})", o.out, sc,
@@ -107,6 +120,10 @@ void add_train_grounding_command(CLI::App& app, AppState& state) {
       ->check(CLI::IsMember({"map", "cloud"}));
   cmd->add_option("--epochs", o->epochs, "Epochs (default: config train_grounding.epochs)")->check(kNonNegative);
   cmd->add_flag("--resume", o->resume, "Continue from the checkpoint OUT.ckpt");
+  cmd->add_option("--from", o->from,
+                  "Fine-tune: start from these weights (their config and vocabulary) with a fresh optimiser, e.g. "
+                  "to adapt a network to maps of a new VL decoder")
+      ->check(CLI::ExistingFile);
   cmd->callback([&state, o] { state.action = [&state, o] { run_train_grounding(state, *o); }; });
 }
 
