@@ -112,6 +112,9 @@ TEST(GroundingNet, MaskLogitsArePermutationEquivariantInTheVertices) {
 
 TEST(GroundingNet, OneTrainingStepLowersTheLossOnAFixedBatch) {
   const GroundingNetConfig c = small_config();
+  // A fixed initialisation: from some draws the matching changes within
+  // five steps and the loss rises (seen once in about a dozen runs).
+  torch::manual_seed(5);
   GroundingNet net = make_net(c);
   const GroundingScene s = random_scene(60, c.vl_dim, 3);
   const TokenBatch batch = net->tokenize({"the red chair next to the table", "the biggest lamp"});
