@@ -104,7 +104,7 @@ torch::Tensor FusedVlCost::operator()(const torch::Tensor& features, const torch
       g = g.slice(1, 0, g.size(1) - input_dim_);
     }
     for (size_t l = hidden_w_.size(); l-- > 0;) {
-      g = g.mul(acts[l].gt(0).to(dtype)).matmul(hidden_w_[l]);
+      g = g.mul_(acts[l].gt(0).to(dtype)).matmul(hidden_w_[l]);
     }
     grad = skip_ ? g + g_skip : g;
   }

@@ -213,7 +213,7 @@ GroundingTrainingResult train_grounding(const GroundingTrainingConfig& c, const 
                                         const std::string& cache_dir, const std::string& checkpoint_path,
                                         bool resume, const DistributedContext& engine, GroundingNet initial) {
   c.validate("train_grounding");
-  if (initial && resume) throw Error("train_grounding: start from given weights or resume a checkpoint, not both");
+  if (initial && resume) throw Error("train_grounding: initial weights (--from) and --resume exclude each other");
   GroundingTrainingResult res;
   auto t0 = Clock::now();
   // Rank 0 maps (or reads) the rooms first; the others then read its cache.

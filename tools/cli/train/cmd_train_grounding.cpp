@@ -44,14 +44,12 @@ void run_train_grounding(const AppState& state, TrainGroundingOptions o) {
   if (o.no_sdf || config.input.kind == "cloud") config.net.use_sdf = false;
   GroundingNet initial{nullptr};
   if (!o.from.empty()) {
-    if (o.resume) throw Error("higs_train grounding: --from and --resume exclude each other");
     initial = load_grounding_net(o.from);
     if (initial->config().use_sdf != config.net.use_sdf) {
       throw Error("higs_train grounding: '" + o.from + "' is a network " +
                   (initial->config().use_sdf ? "with" : "without") + " SDF features; this run is " +
                   (config.net.use_sdf ? "with" : "without") + " (--no-sdf, --input cloud)");
     }
-    config.net = initial->config();
   }
   config.validate("train_grounding");
   const std::string name = config.input.kind == "cloud" ? "grounding_cloud"
